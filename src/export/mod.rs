@@ -1,0 +1,1 @@
+//! Writers of equilibria: medit .mesh, VTK .vtu, PNG side view.
