@@ -6,4 +6,7 @@
 //! `fmi` (C ABI) → `scene` (inputs, outputs, warm start) → `solver` and `model` → `net`.
 
 pub mod export;
+pub mod model;
 pub mod net;
+pub mod scene;
+pub mod solver;

@@ -159,6 +159,27 @@ impl Codend {
         Ok(codend)
     }
 
+    /// Changes the opening's size (same shape): validates it, checks the net can reach it, and
+    /// moves the fixed knots of the initial configuration onto it. Unchanged on error.
+    pub fn set_opening(&mut self, opening: Opening) -> Result<(), NetError> {
+        if std::mem::discriminant(&opening) != std::mem::discriminant(&self.opening) {
+            return Err(NetError::BadOpening(format!(
+                "the opening shape cannot change from {:?} to {:?}",
+                self.opening, opening
+            )));
+        }
+        opening.validate()?;
+        let n = self.spec.meshes_around;
+        check_reach(&opening, &self.spec, &self.net.fixed[..n])?;
+        self.opening = opening;
+        for c in 0..n {
+            if self.net.fixed[c] {
+                self.net.nodes[c] = opening.point(self.angle[c]);
+            }
+        }
+        Ok(())
+    }
+
     /// Row of node `i` (`2M` for the cod-end node).
     pub fn row(&self, i: usize) -> usize {
         i / self.spec.meshes_around

@@ -9,7 +9,7 @@ mod error;
 mod file;
 mod opening;
 
-pub use codend::{Codend, CodendSpec};
+pub use codend::{Codend, CodendSpec, CONE_STRETCH};
 pub use error::NetError;
 pub use file::NetFile;
 pub use opening::Opening;

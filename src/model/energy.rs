@@ -1,0 +1,359 @@
+//! Total energy `I = Σ_twines l0 W(L/l0) − Σ_free f·x` of a net under dead loads, its gradient
+//! and its exact sparse Hessian, as functions of the displacements `z` of the free nodes from a
+//! reference configuration (`x = x_ref + z`).
+//!
+//! Displacements rather than absolute coordinates: the twine vector is formed as the stored
+//! reference difference plus a difference of small displacements, so rounding does not limit
+//! the attainable residual force (~1e-10 N instead of ~1e-7 N on the paper net).
+//!
+//! Unknowns are ordered node by node (3 per free node, free nodes in increasing id). The Hessian
+//! is given as the lower triangle of a CSC matrix with a fixed pattern: per column of a node, its
+//! diagonal block first, then one 3-row block per neighbouring free node of higher index.
+
+use super::law::TwineLaw;
+use crate::net::Net;
+use nalgebra::{Matrix3, Vector3};
+
+/// Marker for a fixed node in the node → unknown map.
+const FIXED: usize = usize::MAX;
+
+/// Stiffness given to slack twines in the Hessian only (the energy and gradient stay exact),
+/// so that Newton steps stay sane where a twine carries nothing: an axial stiffness and a
+/// sideways pseudo-tension, both as fractions of `k_1`. Both vanish once the twine is taut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlackStiffness {
+    /// Axial stiffness of a slack twine, as a fraction of `k_1 / l0`.
+    pub axial_fraction: f64,
+    /// Sideways pseudo-tension of a slack twine, as a fraction of `k_1` (N per N).
+    pub sideways_fraction: f64,
+}
+
+impl Default for SlackStiffness {
+    fn default() -> Self {
+        SlackStiffness {
+            axial_fraction: 1e-3,
+            sideways_fraction: 1e-5,
+        }
+    }
+}
+
+/// Compressed-column lower-triangle sparsity pattern of the Hessian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HessianPattern {
+    /// Number of unknowns (3 × free nodes).
+    pub dim: usize,
+    /// Column starts, `dim + 1` entries.
+    pub col_ptr: Vec<usize>,
+    /// Row of each stored entry, sorted within a column, diagonal first.
+    pub row_idx: Vec<usize>,
+}
+
+/// Where a twine's 3×3 blocks go in the Hessian values.
+#[derive(Clone, Copy, Debug)]
+struct TwineSlot {
+    /// Free-node index of the lower and higher free end, FIXED if the end is fixed.
+    lo: usize,
+    hi: usize,
+    /// Position of `hi` among the higher neighbours of `lo` (when both are free).
+    neighbour: usize,
+}
+
+/// The total energy of one net topology. Build once per topology; set the reference
+/// configuration and the loads before each solve.
+#[derive(Clone, Debug)]
+pub struct TotalEnergy {
+    law: TwineLaw,
+    slack: SlackStiffness,
+    /// Unknown block index of each node, or FIXED.
+    node_unknown: Vec<usize>,
+    /// Node id of each free-node block.
+    free_nodes: Vec<usize>,
+    ends: Vec<(usize, usize)>,
+    rest: Vec<f64>,
+    /// Reference positions of all nodes, m.
+    reference: Vec<Vector3<f64>>,
+    /// Reference twine vectors `x_ref[b] − x_ref[a]`, m.
+    twine_reference: Vec<Vector3<f64>>,
+    /// Dead loads per free-node block, N.
+    loads: Vec<Vector3<f64>>,
+    pattern: HessianPattern,
+    slots: Vec<TwineSlot>,
+}
+
+impl TotalEnergy {
+    /// Sets up the unknowns and the Hessian pattern of `net`; the reference configuration is
+    /// `net.nodes` and the loads are zero.
+    pub fn new(net: &Net, law: TwineLaw, slack: SlackStiffness) -> Self {
+        let mut node_unknown = vec![FIXED; net.nodes.len()];
+        let mut free_nodes = Vec::with_capacity(net.nodes.len());
+        for (i, &fixed) in net.fixed.iter().enumerate() {
+            if !fixed {
+                node_unknown[i] = free_nodes.len();
+                free_nodes.push(i);
+            }
+        }
+        let nf = free_nodes.len();
+        // Higher free neighbours of each free node, sorted and deduplicated.
+        let mut higher: Vec<Vec<usize>> = vec![Vec::new(); nf];
+        for t in &net.twines {
+            let (fa, fb) = (node_unknown[t.a], node_unknown[t.b]);
+            if fa != FIXED && fb != FIXED {
+                let (lo, hi) = (fa.min(fb), fa.max(fb));
+                higher[lo].push(hi);
+            }
+        }
+        for h in higher.iter_mut() {
+            h.sort_unstable();
+            h.dedup();
+        }
+        let dim = 3 * nf;
+        let mut col_ptr = Vec::with_capacity(dim + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for (f, h) in higher.iter().enumerate() {
+            for b in 0..3 {
+                for a in b..3 {
+                    row_idx.push(3 * f + a);
+                }
+                for &g in h {
+                    row_idx.extend([3 * g, 3 * g + 1, 3 * g + 2]);
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let slots = net
+            .twines
+            .iter()
+            .map(|t| {
+                let (fa, fb) = (node_unknown[t.a], node_unknown[t.b]);
+                // FIXED is the largest index, so a fixed end is always `hi`.
+                let (lo, hi) = (fa.min(fb), fa.max(fb));
+                let neighbour = if lo != FIXED && hi != FIXED && lo != hi {
+                    higher[lo].binary_search(&hi).expect("pattern holds every twine")
+                } else {
+                    0
+                };
+                TwineSlot { lo, hi, neighbour }
+            })
+            .collect();
+        let mut energy = TotalEnergy {
+            law,
+            slack,
+            node_unknown,
+            free_nodes,
+            ends: net.twines.iter().map(|t| (t.a, t.b)).collect(),
+            rest: net.twines.iter().map(|t| t.rest_length).collect(),
+            reference: Vec::new(),
+            twine_reference: Vec::new(),
+            loads: vec![Vector3::zeros(); nf],
+            pattern: HessianPattern {
+                dim,
+                col_ptr,
+                row_idx,
+            },
+            slots,
+        };
+        energy.set_reference(&net.nodes);
+        energy
+    }
+
+    /// Number of unknowns, 3 × free nodes.
+    pub fn dim(&self) -> usize {
+        3 * self.free_nodes.len()
+    }
+
+    /// The twine law.
+    pub fn law(&self) -> &TwineLaw {
+        &self.law
+    }
+
+    /// Replaces the twine law (same topology).
+    pub fn set_law(&mut self, law: TwineLaw) {
+        self.law = law;
+    }
+
+    /// The Hessian pattern (fixed for the topology).
+    pub fn pattern(&self) -> &HessianPattern {
+        &self.pattern
+    }
+
+    /// Node ids of the free nodes, in unknown order.
+    pub fn free_nodes(&self) -> &[usize] {
+        &self.free_nodes
+    }
+
+    /// Sets the reference configuration (positions of all nodes, m): `z = 0` is this
+    /// configuration, and the fixed nodes stay at their reference positions.
+    pub fn set_reference(&mut self, positions: &[Vector3<f64>]) {
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.twine_reference.clear();
+        self.twine_reference
+            .extend(self.ends.iter().map(|&(a, b)| positions[b] - positions[a]));
+    }
+
+    /// Sets the dead loads from a per-node array, N (entries of fixed nodes are ignored).
+    pub fn set_loads(&mut self, per_node: &[Vector3<f64>]) {
+        for (f, &node) in self.free_nodes.iter().enumerate() {
+            self.loads[f] = per_node[node];
+        }
+    }
+
+    /// `−Σ f·x_ref` over the free nodes, J: added to [`TotalEnergy::value`] it gives the
+    /// absolute total energy `I(x)`.
+    pub fn value_offset(&self) -> f64 {
+        -self
+            .free_nodes
+            .iter()
+            .zip(&self.loads)
+            .map(|(&node, f)| f.dot(&self.reference[node]))
+            .sum::<f64>()
+    }
+
+    /// Sum of the loads on the free nodes, N.
+    pub fn total_load(&self) -> Vector3<f64> {
+        self.loads.iter().sum()
+    }
+
+    /// Positions of all nodes for displacements `z`, m.
+    pub fn positions(&self, z: &[f64], out: &mut Vec<Vector3<f64>>) {
+        out.clear();
+        out.extend_from_slice(&self.reference);
+        for (f, &node) in self.free_nodes.iter().enumerate() {
+            out[node] += Vector3::new(z[3 * f], z[3 * f + 1], z[3 * f + 2]);
+        }
+    }
+
+    #[inline]
+    fn displacement(&self, z: &[f64], unknown: usize) -> Vector3<f64> {
+        if unknown == FIXED {
+            Vector3::zeros()
+        } else {
+            Vector3::new(z[3 * unknown], z[3 * unknown + 1], z[3 * unknown + 2])
+        }
+    }
+
+    #[inline]
+    fn twine_vector(&self, z: &[f64], k: usize) -> Vector3<f64> {
+        let (a, b) = self.ends[k];
+        self.twine_reference[k] + self.displacement(z, self.node_unknown[b])
+            - self.displacement(z, self.node_unknown[a])
+    }
+
+    /// `I(z) − I(0)`'s load part dropped to a constant: `Σ l0 W(L/l0) − Σ f·z`, J.
+    pub fn value(&self, z: &[f64]) -> f64 {
+        let mut elastic = 0.0;
+        for k in 0..self.ends.len() {
+            let l0 = self.rest[k];
+            elastic += l0 * self.law.energy(self.twine_vector(z, k).norm() / l0);
+        }
+        elastic - self.load_work(z)
+    }
+
+    fn load_work(&self, z: &[f64]) -> f64 {
+        self.loads
+            .iter()
+            .enumerate()
+            .map(|(f, l)| l.x * z[3 * f] + l.y * z[3 * f + 1] + l.z * z[3 * f + 2])
+            .sum()
+    }
+
+    /// Value (as [`TotalEnergy::value`]) and gradient `∂I/∂z` (N) into `grad`.
+    pub fn value_gradient(&self, z: &[f64], grad: &mut [f64]) -> f64 {
+        for (f, l) in self.loads.iter().enumerate() {
+            grad[3 * f] = -l.x;
+            grad[3 * f + 1] = -l.y;
+            grad[3 * f + 2] = -l.z;
+        }
+        let mut elastic = 0.0;
+        for k in 0..self.ends.len() {
+            let l0 = self.rest[k];
+            let d = self.twine_vector(z, k);
+            let length = d.norm();
+            let t = length / l0;
+            if t <= 1.0 {
+                continue;
+            }
+            elastic += l0 * self.law.energy(t);
+            // ∂e/∂x_b = T d/L, ∂e/∂x_a = −T d/L
+            let force = d * (self.law.tension(t) / length);
+            let (a, b) = self.ends[k];
+            for (node, sign) in [(b, 1.0), (a, -1.0)] {
+                let u = self.node_unknown[node];
+                if u != FIXED {
+                    grad[3 * u] += sign * force.x;
+                    grad[3 * u + 1] += sign * force.y;
+                    grad[3 * u + 2] += sign * force.z;
+                }
+            }
+        }
+        elastic - self.load_work(z)
+    }
+
+    /// Largest nodal residual force `max_i |∂I/∂x_i|` of a gradient, N.
+    pub fn max_nodal_force(grad: &[f64]) -> f64 {
+        grad.chunks_exact(3)
+            .map(|g| (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt())
+            .fold(0.0, f64::max)
+    }
+
+    /// Twine stiffness block `∂²e/∂x_b²` (3×3, N/m), with the slack regularisation.
+    #[inline]
+    fn twine_block(&self, d: &Vector3<f64>, l0: f64) -> Matrix3<f64> {
+        let length = d.norm();
+        let k1 = self.law.k[0];
+        if length <= 0.0 {
+            return Matrix3::identity() * (self.slack.axial_fraction * k1 / l0);
+        }
+        let u = d / length;
+        let uu = u * u.transpose();
+        let t = length / l0;
+        let (axial, sideways) = if t > 1.0 {
+            let (tension, stiffness) = self.law.tension_stiffness(t);
+            (stiffness / l0, tension / length)
+        } else {
+            (
+                self.slack.axial_fraction * k1 / l0,
+                self.slack.sideways_fraction * k1 / length,
+            )
+        };
+        uu * (axial - sideways) + Matrix3::identity() * sideways
+    }
+
+    /// Exact Hessian values (slack twines regularised, see [`SlackStiffness`]) in the order of
+    /// [`TotalEnergy::pattern`].
+    pub fn hessian_values(&self, z: &[f64], values: &mut [f64]) {
+        values.iter_mut().for_each(|v| *v = 0.0);
+        let cp = &self.pattern.col_ptr;
+        for k in 0..self.ends.len() {
+            let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]);
+            let slot = self.slots[k];
+            for f in [slot.lo, slot.hi] {
+                if f == FIXED {
+                    continue;
+                }
+                for b in 0..3 {
+                    let base = cp[3 * f + b];
+                    for a in b..3 {
+                        values[base + a - b] += block[(a, b)];
+                    }
+                }
+            }
+            if slot.lo != FIXED && slot.hi != FIXED {
+                let f = slot.lo;
+                for b in 0..3 {
+                    let base = cp[3 * f + b] + (3 - b) + 3 * slot.neighbour;
+                    for a in 0..3 {
+                        values[base + a] -= block[(a, b)];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Free-node block index of a node, if it is free.
+    pub fn unknown_of(&self, node: usize) -> Option<usize> {
+        let u = self.node_unknown[node];
+        (u != FIXED).then_some(u)
+    }
+}

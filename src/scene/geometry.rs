@@ -1,0 +1,191 @@
+//! The scene's net and how the opening inputs move it: a generated cod-end (its opening curve
+//! takes the new size) or a net file (its fixed nodes are scaled in y and z by the ratio of
+//! the new to the scene's opening size). Also the lift directions and the warm-start guess.
+
+use super::config::{NetSource, SceneConfig};
+use super::SceneError;
+use crate::net::{Codend, Net, NetError};
+use nalgebra::Vector3;
+use std::path::Path;
+
+/// The net of a scene with its opening bookkeeping.
+pub(crate) enum NetGeometry {
+    Codend {
+        codend: Codend,
+        radial: Vec<Vector3<f64>>,
+    },
+    File {
+        net: Net,
+        /// Positions as read (the initial configuration at the reference opening).
+        initial: Vec<Vector3<f64>>,
+        radial: Vec<Vector3<f64>>,
+        /// Opening size the file's fixed nodes correspond to, m.
+        reference_size: (f64, f64),
+        size: (f64, f64),
+        codend_node: usize,
+    },
+}
+
+impl NetGeometry {
+    pub fn build(config: &SceneConfig, base: Option<&Path>) -> Result<Self, SceneError> {
+        let file_net = match &config.net {
+            NetSource::Codend(spec) => {
+                let codend = Codend::new(*spec, config.opening)?;
+                let radial = (0..codend.net.nodes.len())
+                    .map(|i| codend.radial_direction(i))
+                    .collect();
+                return Ok(NetGeometry::Codend { codend, radial });
+            }
+            NetSource::File { file } => {
+                let path = Path::new(file);
+                let path = match base {
+                    Some(b) if path.is_relative() => b.join(path),
+                    _ => path.to_path_buf(),
+                };
+                Net::load(&path)?
+            }
+            NetSource::Inline(file) => file.clone().into_net()?,
+        };
+        config.opening.validate()?;
+        let net = file_net;
+        // Lift direction: radial direction of the node's initial position in the (y, z) plane.
+        let radial = net
+            .nodes
+            .iter()
+            .map(|p| {
+                Vector3::new(0.0, p.y, p.z)
+                    .try_normalize(1e-12)
+                    .unwrap_or_else(Vector3::zeros)
+            })
+            .collect();
+        let codend_node = (0..net.nodes.len())
+            .filter(|&i| !net.fixed[i])
+            .max_by(|&i, &j| net.nodes[i].x.total_cmp(&net.nodes[j].x))
+            .expect("a valid net has a free node");
+        let size = config.opening.size();
+        Ok(NetGeometry::File {
+            initial: net.nodes.clone(),
+            net,
+            radial,
+            reference_size: size,
+            size,
+            codend_node,
+        })
+    }
+
+    pub fn net(&self) -> &Net {
+        match self {
+            NetGeometry::Codend { codend, .. } => &codend.net,
+            NetGeometry::File { net, .. } => net,
+        }
+    }
+
+    pub fn codend(&self) -> Option<&Codend> {
+        match self {
+            NetGeometry::Codend { codend, .. } => Some(codend),
+            NetGeometry::File { .. } => None,
+        }
+    }
+
+    /// Unit lift direction per node (zero: no lift).
+    pub fn radial(&self) -> &[Vector3<f64>] {
+        match self {
+            NetGeometry::Codend { radial, .. } | NetGeometry::File { radial, .. } => radial,
+        }
+    }
+
+    /// The node reported as the cod-end.
+    pub fn codend_node(&self) -> usize {
+        match self {
+            NetGeometry::Codend { codend, .. } => codend.codend_node,
+            NetGeometry::File { codend_node, .. } => *codend_node,
+        }
+    }
+
+    /// Current opening size (a, b), m.
+    pub fn opening_size(&self) -> (f64, f64) {
+        match self {
+            NetGeometry::Codend { codend, .. } => codend.opening.size(),
+            NetGeometry::File { size, .. } => *size,
+        }
+    }
+
+    /// Moves the opening to size (a, b); unchanged on error (unreachable, bad size).
+    pub fn set_opening_size(&mut self, a: f64, b: f64) -> Result<(), NetError> {
+        match self {
+            NetGeometry::Codend { codend, radial } => {
+                if codend.opening.size() == (a, b) {
+                    return Ok(());
+                }
+                codend.set_opening(codend.opening.with_size(a, b))?;
+                for (i, r) in radial.iter_mut().enumerate() {
+                    *r = codend.radial_direction(i);
+                }
+                Ok(())
+            }
+            NetGeometry::File {
+                net,
+                initial,
+                reference_size,
+                size,
+                ..
+            } => {
+                if !(a.is_finite() && a > 0.0 && b.is_finite() && b > 0.0) {
+                    return Err(NetError::BadOpening(format!(
+                        "sizes {a} m, {b} m must be finite and > 0"
+                    )));
+                }
+                let (sa, sb) = (a / reference_size.0, b / reference_size.1);
+                for (i, p) in net.nodes.iter_mut().enumerate() {
+                    if net.fixed[i] {
+                        let q = initial[i];
+                        *p = Vector3::new(q.x, q.y * sa, q.z * sb);
+                    }
+                }
+                *size = (a, b);
+                Ok(())
+            }
+        }
+    }
+
+    /// The initial configuration at the current opening (the cone for a cod-end).
+    pub fn initial_positions(&self) -> Vec<Vector3<f64>> {
+        match self {
+            NetGeometry::Codend { codend, .. } => codend.cone(crate::net::CONE_STRETCH),
+            NetGeometry::File { net, .. } => net.nodes.clone(),
+        }
+    }
+
+    /// Warm-start guess after the opening moved from size `from` to the current one: the
+    /// previous equilibrium with y and z scaled by a factor blending from the opening's ratio
+    /// at x = 0 to 1 at the far end; the fixed nodes exactly on the new opening.
+    pub fn warm_start(
+        &self,
+        previous: &[Vector3<f64>],
+        from: (f64, f64),
+        out: &mut Vec<Vector3<f64>>,
+    ) {
+        out.clear();
+        out.extend_from_slice(previous);
+        let to = self.opening_size();
+        let net = self.net();
+        if to != from {
+            let (ra, rb) = (to.0 / from.0, to.1 / from.1);
+            let length = previous.iter().map(|p| p.x).fold(0.0, f64::max);
+            for (p, _) in out.iter_mut().zip(&net.fixed).filter(|(_, &f)| !f) {
+                let w = if length > 0.0 {
+                    (1.0 - p.x / length).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                p.y *= 1.0 + (ra - 1.0) * w;
+                p.z *= 1.0 + (rb - 1.0) * w;
+            }
+        }
+        for (i, p) in out.iter_mut().enumerate() {
+            if net.fixed[i] {
+                *p = net.nodes[i];
+            }
+        }
+    }
+}

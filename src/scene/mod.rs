@@ -1,0 +1,575 @@
+//! One simulation: owns the net, the model, the solver workspace and the last equilibrium;
+//! applies inputs, warm-starts, skips what is not needed, computes outputs. No FMI types.
+//!
+//! Contract: the scene always holds a *good* equilibrium (the last converged one) and the
+//! inputs it belongs to. [`Scene::update`] moves to new inputs by a warm-started solve, halving
+//! the input change (continuation) when a solve fails; if the target cannot be reached the
+//! scene is left exactly as it was and an error says why. Unchanged inputs do no solve.
+
+mod config;
+mod geometry;
+mod state;
+
+pub use config::{Method, NetSource, SceneConfig, SolverSettings};
+pub use state::{SceneState, StateError};
+
+use crate::model::{LawError, LoadModel, SlackStiffness, Summary, TotalEnergy, TwineLaw};
+use crate::net::{Codend, Net, NetError, Opening};
+use crate::solver::{
+    ConjugateGradient, ConjugateGradientParams, Newton, NewtonParams, Objective, Progress,
+    Report, SparseHessian, Termination,
+};
+use geometry::NetGeometry;
+use nalgebra::Vector3;
+use std::fmt;
+use std::path::Path;
+use std::time::Instant;
+
+/// The inputs a co-simulation changes between steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inputs {
+    /// Water velocity relative to the opening frame, m/s.
+    pub flow: Vector3<f64>,
+    /// Opening semi-axes (ellipse, four knots) or half-sides (rectangle), m.
+    pub opening_a: f64,
+    pub opening_b: f64,
+}
+
+impl Inputs {
+    /// Checks for NaN, infinities and non-positive sizes.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !self.flow.iter().all(|v| v.is_finite()) {
+            return Err(SceneError::BadInput(format!(
+                "flow velocity ({}, {}, {}) m/s is not finite",
+                self.flow.x, self.flow.y, self.flow.z
+            )));
+        }
+        for (name, v) in [("opening a", self.opening_a), ("opening b", self.opening_b)] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(SceneError::BadInput(format!(
+                    "{name} = {v} m; it must be finite and > 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn lerp(&self, to: &Inputs, s: f64) -> Inputs {
+        Inputs {
+            flow: self.flow + (to.flow - self.flow) * s,
+            opening_a: self.opening_a + (to.opening_a - self.opening_a) * s,
+            opening_b: self.opening_b + (to.opening_b - self.opening_b) * s,
+        }
+    }
+}
+
+/// Results of an equilibrium (units in the field docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outputs {
+    /// Cod-end node position, m (for a file net: the free node furthest along x).
+    pub codend: Vector3<f64>,
+    /// Force the net exerts on the opening (sum over fixed nodes of the twine pulls), N.
+    pub opening_force: Vector3<f64>,
+    /// Total applied load on the free nodes, N (equals `opening_force` at equilibrium).
+    pub applied_load: Vector3<f64>,
+    /// Largest twine stretch L/l0.
+    pub max_stretch: f64,
+    /// Largest twine tension, N.
+    pub max_tension: f64,
+    /// Slack twines (L ≤ l0).
+    pub slack_twines: usize,
+    /// Total energy Σ l0 W − Σ f·x, J.
+    pub energy: f64,
+    /// Largest knot x, m.
+    pub length: f64,
+    /// Largest knot distance from the axis, m.
+    pub max_radius: f64,
+    /// Largest nodal residual force at this equilibrium, N.
+    pub residual: f64,
+}
+
+/// How a solve went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveReport {
+    pub termination: Termination,
+    /// Solver iterations, summed over continuation sub-steps (0 when no solve was needed).
+    pub iterations: usize,
+    /// Final residual, N.
+    pub residual: f64,
+    pub converged: bool,
+    /// Wall time of the solve, s.
+    pub seconds: f64,
+    /// Sub-steps used (1 without continuation, 0 when skipped).
+    pub substeps: usize,
+    /// Hessian factorisations (Newton) or gradient evaluations (CG).
+    pub factorisations: usize,
+    pub gradients: usize,
+}
+
+/// Why a scene could not be built or moved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneError {
+    Net(NetError),
+    Law(LawError),
+    Loads(String),
+    BadInput(String),
+    Config(String),
+    /// The solve did not converge; the scene kept its previous equilibrium.
+    NotConverged(SolveReport),
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Net(e) => write!(f, "{e}"),
+            SceneError::Law(e) => write!(f, "{e}"),
+            SceneError::Loads(s) => write!(f, "bad loads: {s}"),
+            SceneError::BadInput(s) => write!(f, "bad input: {s}"),
+            SceneError::Config(s) => write!(f, "bad scene: {s}"),
+            SceneError::NotConverged(r) => write!(
+                f,
+                "no equilibrium reached: {} after {} iterations in {} sub-steps, residual {:.3e} N",
+                r.termination, r.iterations, r.substeps, r.residual
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+impl From<NetError> for SceneError {
+    fn from(e: NetError) -> Self {
+        SceneError::Net(e)
+    }
+}
+
+/// Adapts the model's energy to the solvers' traits.
+struct EnergyObjective<'a>(&'a TotalEnergy);
+
+impl Objective for EnergyObjective<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn value(&mut self, x: &[f64]) -> f64 {
+        self.0.value(x)
+    }
+    fn value_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        self.0.value_gradient(x, grad)
+    }
+    fn residual(&self, grad: &[f64]) -> f64 {
+        TotalEnergy::max_nodal_force(grad)
+    }
+    fn value_offset(&self) -> f64 {
+        self.0.value_offset()
+    }
+}
+
+impl SparseHessian for EnergyObjective<'_> {
+    fn hessian_pattern(&self) -> (&[usize], &[usize]) {
+        let p = self.0.pattern();
+        (&p.col_ptr, &p.row_idx)
+    }
+    fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        self.0.hessian_values(x, values)
+    }
+}
+
+/// One simulation of one net.
+pub struct Scene {
+    settings: SolverSettings,
+    loads: LoadModel,
+    geometry: NetGeometry,
+    energy: TotalEnergy,
+    newton: Option<Newton>,
+    cg: Option<ConjugateGradient>,
+    /// The last good equilibrium: positions, inputs, outputs.
+    state: SceneState,
+    /// Scratch: per-node loads, displacements, candidate positions.
+    node_loads: Vec<Vector3<f64>>,
+    unknowns: Vec<f64>,
+    candidate: Vec<Vector3<f64>>,
+    last_report: SolveReport,
+}
+
+impl Scene {
+    /// Builds the scene from a config (a relative net file path resolves against `base`) and
+    /// computes the first equilibrium from the initial configuration.
+    pub fn new(config: &SceneConfig, base: Option<&Path>) -> Result<Self, SceneError> {
+        Self::new_with(config, base, &mut |_| {})
+    }
+
+    /// As [`Scene::new`], reporting each solver iteration to `progress`.
+    pub fn new_with(
+        config: &SceneConfig,
+        base: Option<&Path>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Self, SceneError> {
+        let mut scene = Self::unsolved(config, base)?;
+        let inputs = scene.state.inputs;
+        scene.equilibrate(inputs, progress)?;
+        Ok(scene)
+    }
+
+    /// Builds the scene without solving: its state is the initial configuration (not an
+    /// equilibrium; `outputs().residual` says how far from one).
+    pub fn unsolved(config: &SceneConfig, base: Option<&Path>) -> Result<Self, SceneError> {
+        config.law.validate().map_err(SceneError::Law)?;
+        config.loads.validate().map_err(SceneError::Loads)?;
+        let s = &config.solver;
+        if !(s.tolerance.is_finite() && s.tolerance > 0.0) {
+            return Err(SceneError::Config(format!(
+                "solver tolerance = {} N; it must be finite and > 0",
+                s.tolerance
+            )));
+        }
+        let geometry = NetGeometry::build(config, base)?;
+        let (a, b) = geometry.opening_size();
+        let inputs = Inputs {
+            flow: Vector3::from(config.flow),
+            opening_a: a,
+            opening_b: b,
+        };
+        inputs.validate()?;
+        let net = geometry.net();
+        let energy = TotalEnergy::new(net, config.law.clone(), SlackStiffness::default());
+        let n = net.nodes.len();
+        let mut scene = Scene {
+            settings: config.solver,
+            loads: config.loads,
+            energy,
+            newton: None,
+            cg: None,
+            state: SceneState {
+                positions: net.nodes.clone(),
+                inputs,
+                outputs: None,
+                converged: false,
+            },
+            node_loads: vec![Vector3::zeros(); n],
+            unknowns: Vec::new(),
+            candidate: Vec::with_capacity(n),
+            geometry,
+            last_report: SolveReport {
+                termination: Termination::MaxIterations,
+                iterations: 0,
+                residual: f64::INFINITY,
+                converged: false,
+                seconds: 0.0,
+                substeps: 0,
+                factorisations: 0,
+                gradients: 0,
+            },
+        };
+        let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs);
+        scene.state.outputs = Some(outputs);
+        Ok(scene)
+    }
+
+    /// The net (topology; positions of the initial configuration).
+    pub fn net(&self) -> &Net {
+        self.geometry.net()
+    }
+
+    /// The generated cod-end, if the net is one.
+    pub fn codend(&self) -> Option<&Codend> {
+        self.geometry.codend()
+    }
+
+    /// The twine law.
+    pub fn law(&self) -> &TwineLaw {
+        self.energy.law()
+    }
+
+    /// Positions of the last equilibrium, m.
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.positions
+    }
+
+    /// Inputs of the last equilibrium.
+    pub fn inputs(&self) -> Inputs {
+        self.state.inputs
+    }
+
+    /// Outputs of the last equilibrium.
+    pub fn outputs(&self) -> &Outputs {
+        self.state.outputs.as_ref().expect("outputs exist from construction on")
+    }
+
+    /// Report of the last solve (zero iterations when the last update was skipped).
+    pub fn last_report(&self) -> SolveReport {
+        self.last_report
+    }
+
+    /// Solver settings.
+    pub fn settings(&self) -> SolverSettings {
+        self.settings
+    }
+
+    /// Changes the solver settings (method, tolerance, caps) for later solves.
+    pub fn set_settings(&mut self, settings: SolverSettings) {
+        self.settings = settings;
+    }
+
+    /// A copy of the equilibrium state (positions, inputs, outputs), for save/restore.
+    pub fn state(&self) -> &SceneState {
+        &self.state
+    }
+
+    /// Restores a state saved from this scene (same net).
+    pub fn restore(&mut self, state: &SceneState) -> Result<(), StateError> {
+        if state.positions.len() != self.state.positions.len() {
+            return Err(StateError::WrongNet {
+                nodes: state.positions.len(),
+                expected: self.state.positions.len(),
+            });
+        }
+        self.geometry.set_opening_size(state.inputs.opening_a, state.inputs.opening_b)?;
+        self.state = state.clone();
+        Ok(())
+    }
+
+    /// Moves to new inputs: no work when they equal the current ones; otherwise a warm-started
+    /// solve, with continuation. On error the scene is unchanged.
+    pub fn update(&mut self, inputs: Inputs) -> Result<SolveReport, SceneError> {
+        self.update_with(inputs, &mut |_| {})
+    }
+
+    /// As [`Scene::update`], reporting each solver iteration to `progress`.
+    pub fn update_with(
+        &mut self,
+        inputs: Inputs,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<SolveReport, SceneError> {
+        inputs.validate()?;
+        if inputs == self.state.inputs && self.state.converged {
+            self.last_report = SolveReport {
+                termination: Termination::Converged,
+                iterations: 0,
+                residual: self.outputs().residual,
+                converged: true,
+                seconds: 0.0,
+                substeps: 0,
+                factorisations: 0,
+                gradients: 0,
+            };
+            return Ok(self.last_report);
+        }
+        self.equilibrate(inputs, progress)
+    }
+
+    /// Re-solves from the initial configuration (a cold start) at the current inputs.
+    pub fn solve_cold(&mut self) -> Result<SolveReport, SceneError> {
+        let inputs = self.state.inputs;
+        let saved = self.state.clone();
+        self.geometry.set_opening_size(inputs.opening_a, inputs.opening_b)?;
+        self.state.positions = self.geometry.initial_positions();
+        let result = self.equilibrate_from_current(inputs, &mut |_| {});
+        if result.is_err() {
+            self.geometry
+                .set_opening_size(saved.inputs.opening_a, saved.inputs.opening_b)?;
+            self.state = saved;
+        }
+        result
+    }
+
+    fn equilibrate(
+        &mut self,
+        target: Inputs,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<SolveReport, SceneError> {
+        let saved = self.state.clone();
+        let result = self.equilibrate_from_current(target, progress);
+        if result.is_err() {
+            // Never leave a half-done equilibrium: back to the last good one.
+            let (a, b) = (saved.inputs.opening_a, saved.inputs.opening_b);
+            self.state = saved;
+            self.geometry.set_opening_size(a, b)?;
+        }
+        result
+    }
+
+    fn equilibrate_from_current(
+        &mut self,
+        target: Inputs,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<SolveReport, SceneError> {
+        let start = Instant::now();
+        let mut total = SolveReport {
+            termination: Termination::Converged,
+            iterations: 0,
+            residual: f64::INFINITY,
+            converged: false,
+            seconds: 0.0,
+            substeps: 0,
+            factorisations: 0,
+            gradients: 0,
+        };
+        let result = self.reach(target, 0, &mut total, progress);
+        total.seconds = start.elapsed().as_secs_f64();
+        total.converged = result.is_ok();
+        self.last_report = total;
+        match result {
+            Ok(()) => Ok(total),
+            Err(SceneError::NotConverged(_)) => Err(SceneError::NotConverged(total)),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Solves at `target` from the current state; on failure, reaches the midpoint first and
+    /// then the target (recursively, up to the continuation depth).
+    fn reach(
+        &mut self,
+        target: Inputs,
+        depth: usize,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<(), SceneError> {
+        let from = self.state.inputs;
+        match self.solve_once(target, total, progress) {
+            Ok(()) => Ok(()),
+            Err(SceneError::NotConverged(_)) if depth < self.settings.max_continuation_depth => {
+                let mid = from.lerp(&target, 0.5);
+                self.reach(mid, depth + 1, total, progress)?;
+                self.reach(target, depth + 1, total, progress)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// One warm-started solve at `target`; commits the state only on convergence.
+    fn solve_once(
+        &mut self,
+        target: Inputs,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<(), SceneError> {
+        let from = self.state.inputs;
+        self.geometry.set_opening_size(target.opening_a, target.opening_b)?;
+        self.geometry.warm_start(
+            &self.state.positions,
+            (from.opening_a, from.opening_b),
+            &mut self.candidate,
+        );
+        self.loads.nodal_loads(
+            self.geometry.net(),
+            self.geometry.radial(),
+            target.flow,
+            &mut self.node_loads,
+        );
+        self.energy.set_reference(&self.candidate);
+        self.energy.set_loads(&self.node_loads);
+        self.unknowns.clear();
+        self.unknowns.resize(self.energy.dim(), 0.0);
+        let report = self.minimise(progress)?;
+        total.substeps += 1;
+        total.iterations += report.iterations;
+        total.residual = report.residual;
+        total.termination = report.termination;
+        total.factorisations += report.evaluations.factorisations;
+        total.gradients += report.evaluations.gradients;
+        if !report.termination.converged() {
+            self.geometry.set_opening_size(from.opening_a, from.opening_b)?;
+            return Err(SceneError::NotConverged(*total));
+        }
+        let mut positions = std::mem::take(&mut self.candidate);
+        self.energy.positions(&self.unknowns, &mut positions);
+        let outputs = self.outputs_for(&positions, &target);
+        self.candidate = std::mem::replace(&mut self.state.positions, positions);
+        self.state.inputs = target;
+        self.state.outputs = Some(outputs);
+        self.state.converged = true;
+        Ok(())
+    }
+
+    fn minimise(&mut self, progress: &mut dyn FnMut(Progress)) -> Result<Report, SceneError> {
+        let s = self.settings;
+        let mut objective = EnergyObjective(&self.energy);
+        Ok(match s.method {
+            Method::Newton => {
+                if self.newton.is_none() {
+                    self.newton = Some(Newton::new(&objective).map_err(|e| {
+                        SceneError::Config(format!("Hessian analysis failed: {e}"))
+                    })?);
+                }
+                let params = NewtonParams {
+                    tolerance: s.tolerance,
+                    max_iterations: s.max_iterations,
+                    ..Default::default()
+                };
+                let newton = self.newton.as_mut().expect("built above");
+                newton.minimise(&mut objective, &mut self.unknowns, &params, progress)
+            }
+            Method::Cg => {
+                let cg = self
+                    .cg
+                    .get_or_insert_with(|| ConjugateGradient::new(objective.dim()));
+                let params = ConjugateGradientParams {
+                    tolerance: s.tolerance,
+                    max_iterations: s.max_iterations,
+                    ..Default::default()
+                };
+                cg.minimise(&mut objective, &mut self.unknowns, &params, progress)
+            }
+        })
+    }
+
+    /// Outputs of `positions` at `inputs` (recomputes the loads for the summary).
+    fn outputs_for(&mut self, positions: &[Vector3<f64>], inputs: &Inputs) -> Outputs {
+        let net = self.geometry.net();
+        self.loads
+            .nodal_loads(net, self.geometry.radial(), inputs.flow, &mut self.node_loads);
+        let summary = Summary::compute(net, self.energy.law(), positions, &self.node_loads);
+        let residual = nodal_residual(net, self.energy.law(), positions, &self.node_loads);
+        let applied_load = self
+            .node_loads
+            .iter()
+            .zip(&net.fixed)
+            .filter(|(_, &fixed)| !fixed)
+            .map(|(f, _)| f)
+            .sum();
+        Outputs {
+            codend: positions[self.geometry.codend_node()],
+            opening_force: summary.forces.opening_force,
+            applied_load,
+            max_stretch: summary.forces.max_stretch,
+            max_tension: summary.forces.max_tension,
+            slack_twines: summary.forces.slack_twines,
+            energy: summary.energy,
+            length: summary.length,
+            max_radius: summary.max_radius,
+            residual,
+        }
+    }
+
+    /// Opening shape of the scene.
+    pub fn opening(&self) -> Option<Opening> {
+        self.geometry.codend().map(|c| c.opening)
+    }
+}
+
+/// Largest nodal residual force of absolute positions, N (independent of the solver's
+/// displacement bookkeeping).
+pub fn nodal_residual(
+    net: &Net,
+    law: &TwineLaw,
+    positions: &[Vector3<f64>],
+    loads: &[Vector3<f64>],
+) -> f64 {
+    let mut force: Vec<Vector3<f64>> = loads.iter().map(|f| -f).collect();
+    for t in &net.twines {
+        let d = positions[t.b] - positions[t.a];
+        let length = d.norm();
+        let stretch = length / t.rest_length;
+        if stretch > 1.0 {
+            let pull = d * (law.tension(stretch) / length);
+            force[t.b] += pull;
+            force[t.a] -= pull;
+        }
+    }
+    force
+        .iter()
+        .zip(&net.fixed)
+        .filter(|(_, &fixed)| !fixed)
+        .map(|(f, _)| f.norm())
+        .fold(0.0, f64::max)
+}

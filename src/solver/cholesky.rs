@@ -1,0 +1,196 @@
+//! Sparse Cholesky `LLᵀ` of a symmetric matrix with a fixed pattern, on faer's supernodal
+//! factorisation with an AMD ordering: the symbolic analysis is done once per pattern; each
+//! numeric factorisation and solve reuses the preallocated factor storage and workspace, so
+//! the Newton loop does not allocate. Runs sequentially: inside an FMU the host owns the threads.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use std::fmt;
+
+/// A factorisation that failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CholeskyError {
+    /// The pattern is not a valid lower-triangle CSC pattern.
+    BadPattern(String),
+    /// The matrix is not numerically positive definite.
+    NotPositiveDefinite,
+}
+
+impl fmt::Display for CholeskyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CholeskyError::BadPattern(s) => write!(f, "bad sparsity pattern: {s}"),
+            CholeskyError::NotPositiveDefinite => f.write_str("matrix not positive definite"),
+        }
+    }
+}
+
+/// Factor storage for one sparsity pattern.
+pub struct SparseCholesky {
+    dim: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Position of each diagonal entry in the values array.
+    diagonal: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    factor: Vec<f64>,
+    workspace: MemBuffer,
+    factorised: bool,
+}
+
+impl SparseCholesky {
+    /// Symbolic analysis of the lower-triangle pattern (`col_ptr`, `row_idx`); every column must
+    /// hold its diagonal entry.
+    pub fn new(dim: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Self, CholeskyError> {
+        if col_ptr.len() != dim + 1 || col_ptr[dim] != row_idx.len() {
+            return Err(CholeskyError::BadPattern(format!(
+                "{} column starts and {} rows for dimension {dim}",
+                col_ptr.len(),
+                row_idx.len()
+            )));
+        }
+        let mut diagonal = Vec::with_capacity(dim);
+        for j in 0..dim {
+            let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+            if rows.iter().any(|&i| i < j || i >= dim) || rows.windows(2).any(|w| w[0] >= w[1]) {
+                return Err(CholeskyError::BadPattern(format!(
+                    "column {j} is not a sorted lower-triangle column"
+                )));
+            }
+            match rows.first() {
+                Some(&i) if i == j => diagonal.push(col_ptr[j]),
+                _ => {
+                    return Err(CholeskyError::BadPattern(format!(
+                        "column {j} has no diagonal entry"
+                    )))
+                }
+            }
+        }
+        let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, col_ptr, None, row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern,
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| CholeskyError::BadPattern(format!("symbolic analysis: {e:?}")))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let factor = vec![0.0; symbolic.len_val()];
+        Ok(SparseCholesky {
+            dim,
+            col_ptr: col_ptr.to_vec(),
+            row_idx: row_idx.to_vec(),
+            diagonal,
+            symbolic,
+            factor,
+            workspace: MemBuffer::new(req),
+            factorised: false,
+        })
+    }
+
+    /// Dimension of the matrix.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Positions of the diagonal entries in the values array.
+    pub fn diagonal_positions(&self) -> &[usize] {
+        &self.diagonal
+    }
+
+    /// Number of stored entries of the factor (a measure of fill-in).
+    pub fn factor_entries(&self) -> usize {
+        self.factor.len()
+    }
+
+    /// Numeric factorisation of the matrix with these values (pattern order).
+    pub fn factorise(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
+        self.factorised = false;
+        let matrix = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.dim,
+                self.dim,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            values,
+        );
+        let stack = MemStack::new(&mut self.workspace);
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.factor,
+                matrix,
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|_| CholeskyError::NotPositiveDefinite)?;
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// Solves `A x = rhs` in place with the last factorisation.
+    ///
+    /// # Panics
+    /// If no factorisation succeeded since the last failure (a caller bug).
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        assert!(self.factorised, "solve without a factorisation");
+        let llt = LltRef::<'_, usize, f64>::new(&self.symbolic, &self.factor);
+        let stack = MemStack::new(&mut self.workspace);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, self.dim, 1),
+            Par::Seq,
+            stack,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_tridiagonal_system() {
+        let n = 50;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            row_idx.push(j);
+            values.push(4.0);
+            if j + 1 < n {
+                row_idx.push(j + 1);
+                values.push(-1.0);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
+        chol.factorise(&values).unwrap();
+        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut b: Vec<f64> = (0..n)
+            .map(|i| {
+                4.0 * x[i] - if i > 0 { x[i - 1] } else { 0.0 } - if i + 1 < n { x[i + 1] } else { 0.0 }
+            })
+            .collect();
+        chol.solve_in_place(&mut b);
+        for i in 0..n {
+            // well-conditioned (κ ≤ 3): error at rounding level
+            assert!((b[i] - x[i]).abs() < 1e-13, "{i}");
+        }
+        values[0] = -1.0;
+        assert_eq!(chol.factorise(&values), Err(CholeskyError::NotPositiveDefinite));
+    }
+}

@@ -1,0 +1,256 @@
+//! Damped Newton with the exact sparse Hessian and a sparse Cholesky.
+//!
+//! The symbolic factorisation is done once, when the solver is built for a pattern; each
+//! iteration assembles the Hessian values, factorises them numerically and solves, all in
+//! preallocated storage. If the Hessian is not positive definite (slack twines leave it
+//! singular), a diagonal shift is added, grown until the factorisation succeeds, and shrunk
+//! again on the next iteration, so it vanishes near a regular solution.
+
+use super::cholesky::{CholeskyError, SparseCholesky};
+use super::line_search::{backtrack, LineSearchParams, Trial};
+use super::{Evaluations, Progress, Report, SparseHessian, Termination};
+
+/// Newton's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonParams {
+    /// Residual at which to stop (problem units; N for nets).
+    pub tolerance: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    pub line_search: LineSearchParams,
+    /// First diagonal shift tried after a failed factorisation, relative to the largest
+    /// diagonal entry.
+    pub initial_shift: f64,
+}
+
+impl Default for NewtonParams {
+    fn default() -> Self {
+        NewtonParams {
+            tolerance: 1e-6,
+            max_iterations: 200,
+            line_search: LineSearchParams::default(),
+            initial_shift: 1e-10,
+        }
+    }
+}
+
+/// Newton's workspace for one Hessian pattern; reuse it across solves of the same topology.
+pub struct Newton {
+    cholesky: SparseCholesky,
+    hessian: Vec<f64>,
+    grad: Vec<f64>,
+    step: Vec<f64>,
+    trial_x: Vec<f64>,
+    trial_grad: Vec<f64>,
+    /// Shift that worked last, relative to the largest diagonal entry (0: none needed).
+    shift: f64,
+}
+
+impl Newton {
+    /// Symbolic analysis of the problem's Hessian pattern.
+    pub fn new<P: SparseHessian>(problem: &P) -> Result<Self, CholeskyError> {
+        let n = problem.dim();
+        let (col_ptr, row_idx) = problem.hessian_pattern();
+        let cholesky = SparseCholesky::new(n, col_ptr, row_idx)?;
+        Ok(Newton {
+            hessian: vec![0.0; row_idx.len()],
+            cholesky,
+            grad: vec![0.0; n],
+            step: vec![0.0; n],
+            trial_x: vec![0.0; n],
+            trial_grad: vec![0.0; n],
+            shift: 0.0,
+        })
+    }
+
+    /// Number of unknowns this workspace was built for.
+    pub fn dim(&self) -> usize {
+        self.grad.len()
+    }
+
+    /// Gradient at the last point reached by [`Newton::minimise`].
+    pub fn gradient(&self) -> &[f64] {
+        &self.grad
+    }
+
+    /// Minimises from `x` (updated in place to the last accepted point). `progress` is called
+    /// once per iteration (for a logger).
+    pub fn minimise<P: SparseHessian>(
+        &mut self,
+        problem: &mut P,
+        x: &mut [f64],
+        params: &NewtonParams,
+        mut progress: impl FnMut(Progress),
+    ) -> Report {
+        assert_eq!(x.len(), self.dim(), "Newton workspace built for another size");
+        let mut counts = Evaluations::default();
+        let mut value = problem.value_gradient(x, &mut self.grad);
+        counts.values += 1;
+        counts.gradients += 1;
+        let mut residual = problem.residual(&self.grad);
+        let mut iterations = 0;
+        let report = |termination, iterations, residual, value, counts| Report {
+            termination,
+            iterations,
+            residual,
+            value,
+            evaluations: counts,
+        };
+        loop {
+            if !(value.is_finite() && residual.is_finite()) {
+                return report(Termination::NonFinite, iterations, residual, value, counts);
+            }
+            if residual <= params.tolerance {
+                return report(Termination::Converged, iterations, residual, value, counts);
+            }
+            if iterations >= params.max_iterations {
+                return report(Termination::MaxIterations, iterations, residual, value, counts);
+            }
+            iterations += 1;
+
+            problem.hessian_values(x, &mut self.hessian);
+            counts.hessians += 1;
+            if self.factorise_shifted(params, &mut counts).is_err() {
+                return report(
+                    Termination::FactorisationFailed,
+                    iterations,
+                    residual,
+                    value,
+                    counts,
+                );
+            }
+            for (s, g) in self.step.iter_mut().zip(&self.grad) {
+                *s = -g;
+            }
+            self.cholesky.solve_in_place(&mut self.step);
+            let mut slope: f64 = self.step.iter().zip(&self.grad).map(|(s, g)| s * g).sum();
+            if !(slope < 0.0) {
+                // Rounding made the step useless: fall back to steepest descent.
+                for (s, g) in self.step.iter_mut().zip(&self.grad) {
+                    *s = -g;
+                }
+                slope = -self.grad.iter().map(|g| g * g).sum::<f64>();
+            }
+            let mut trial = Trial {
+                x: &mut self.trial_x,
+                grad: &mut self.trial_grad,
+            };
+            let Some(accepted) = backtrack(
+                problem,
+                x,
+                value,
+                residual,
+                &self.step,
+                slope,
+                &mut trial,
+                &params.line_search,
+                &mut counts,
+            ) else {
+                return report(
+                    Termination::LineSearchFailed,
+                    iterations,
+                    residual,
+                    value,
+                    counts,
+                );
+            };
+            x.copy_from_slice(&self.trial_x);
+            self.grad.copy_from_slice(&self.trial_grad);
+            value = accepted.value;
+            residual = accepted.residual;
+            progress(Progress {
+                iteration: iterations,
+                value,
+                residual,
+                step: accepted.step,
+            });
+        }
+    }
+
+    /// Factorises the assembled Hessian, adding a growing diagonal shift if it is not
+    /// positive definite. The shift that worked is remembered and tried ten times smaller next.
+    fn factorise_shifted(
+        &mut self,
+        params: &NewtonParams,
+        counts: &mut Evaluations,
+    ) -> Result<(), CholeskyError> {
+        let scale = self
+            .cholesky
+            .diagonal_positions()
+            .iter()
+            .map(|&p| self.hessian[p].abs())
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let mut relative = self.shift * 0.1;
+        if relative < params.initial_shift {
+            relative = 0.0;
+        }
+        for _ in 0..40 {
+            let added = relative * scale;
+            if added > 0.0 {
+                for &p in self.cholesky.diagonal_positions() {
+                    self.hessian[p] += added;
+                }
+            }
+            counts.factorisations += 1;
+            match self.cholesky.factorise(&self.hessian) {
+                Ok(()) => {
+                    self.shift = relative;
+                    return Ok(());
+                }
+                Err(CholeskyError::NotPositiveDefinite) => {
+                    for &p in self.cholesky.diagonal_positions() {
+                        self.hessian[p] -= added;
+                    }
+                    relative = if relative == 0.0 {
+                        params.initial_shift
+                    } else {
+                        relative * 10.0
+                    };
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Err(CholeskyError::NotPositiveDefinite)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::toy::Chain;
+    use crate::solver::Objective;
+
+    #[test]
+    fn newton_converges_quadratically_on_a_convex_chain() {
+        let mut p = Chain::new(300, 50.0);
+        let mut newton = Newton::new(&p).unwrap();
+        let mut x = vec![0.0; 300];
+        let params = NewtonParams {
+            tolerance: 1e-10,
+            ..Default::default()
+        };
+        let mut residuals = Vec::new();
+        let r = newton.minimise(&mut p, &mut x, &params, |pr| residuals.push(pr.residual));
+        assert_eq!(r.termination, Termination::Converged, "{r:?}");
+        assert!(r.iterations < 40, "{r:?}");
+        let mut g = vec![0.0; 300];
+        p.value_gradient(&x, &mut g);
+        assert!(p.residual(&g) <= 1e-10);
+        // quadratic convergence at the end: the last ratio r_k / r_{k-1}^2 is bounded
+        let n = residuals.len();
+        assert!(residuals[n - 1] < residuals[n - 2] * residuals[n - 2] * 1e3 + 1e-12);
+    }
+
+    #[test]
+    fn newton_handles_a_singular_start() {
+        // At x = 0 the quartic terms have zero curvature and with a = 0 the Hessian is zero:
+        // the diagonal shift must take over.
+        let mut p = Chain::new(20, 0.0);
+        let mut newton = Newton::new(&p).unwrap();
+        let mut x = vec![0.0; 20];
+        let r = newton.minimise(&mut p, &mut x, &NewtonParams::default(), |_| {});
+        assert_eq!(r.termination, Termination::Converged, "{r:?}");
+        assert!(r.evaluations.factorisations > r.evaluations.hessians);
+    }
+}
