@@ -32,7 +32,7 @@ impl Default for SlackStiffness {
     fn default() -> Self {
         SlackStiffness {
             axial_fraction: 1e-3,
-            sideways_fraction: 1e-5,
+            sideways_fraction: 1e-4,
         }
     }
 }

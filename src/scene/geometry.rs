@@ -3,7 +3,9 @@
 //! the new to the scene's opening size). Also the lift directions and the warm-start guess.
 
 use super::config::{NetSource, SceneConfig};
+use super::initial::initial_configuration;
 use super::SceneError;
+use crate::model::{LoadModel, TwineLaw};
 use crate::net::{Codend, Net, NetError};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -148,10 +150,18 @@ impl NetGeometry {
         }
     }
 
-    /// The initial configuration at the current opening (the cone for a cod-end).
-    pub fn initial_positions(&self) -> Vec<Vector3<f64>> {
+    /// The initial configuration at the current opening: for a cod-end the mapped
+    /// axisymmetric equilibrium (see `initial.rs`), for a net file its own positions.
+    pub fn initial_positions(
+        &self,
+        law: &TwineLaw,
+        loads: &LoadModel,
+        flow: Vector3<f64>,
+    ) -> Vec<Vector3<f64>> {
         match self {
-            NetGeometry::Codend { codend, .. } => codend.cone(crate::net::CONE_STRETCH),
+            NetGeometry::Codend { codend, .. } => {
+                initial_configuration(codend, law, loads, flow.norm())
+            }
             NetGeometry::File { net, .. } => net.nodes.clone(),
         }
     }

@@ -8,6 +8,7 @@
 
 mod config;
 mod geometry;
+mod initial;
 mod state;
 
 pub use config::{Method, NetSource, SceneConfig, SolverSettings};
@@ -240,7 +241,7 @@ impl Scene {
             newton: None,
             cg: None,
             state: SceneState {
-                positions: net.nodes.clone(),
+                positions: geometry.initial_positions(&config.law, &config.loads, inputs.flow),
                 inputs,
                 outputs: None,
                 converged: false,
@@ -362,7 +363,9 @@ impl Scene {
         let inputs = self.state.inputs;
         let saved = self.state.clone();
         self.geometry.set_opening_size(inputs.opening_a, inputs.opening_b)?;
-        self.state.positions = self.geometry.initial_positions();
+        self.state.positions =
+            self.geometry
+                .initial_positions(self.energy.law(), &self.loads, inputs.flow);
         let result = self.equilibrate_from_current(inputs, &mut |_| {});
         if result.is_err() {
             self.geometry

@@ -5,8 +5,10 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholeskyRaw, SymbolicCholesky,
     SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -48,6 +50,18 @@ impl SparseCholesky {
     /// Symbolic analysis of the lower-triangle pattern (`col_ptr`, `row_idx`); every column must
     /// hold its diagonal entry.
     pub fn new(dim: usize, col_ptr: &[usize], row_idx: &[usize]) -> Result<Self, CholeskyError> {
+        Self::with_blocks(dim, col_ptr, row_idx, 1)
+    }
+
+    /// As [`SparseCholesky::new`], ordering the unknowns by blocks of `block` consecutive
+    /// unknowns (3 for the coordinates of a node): the minimum-degree ordering is computed on
+    /// the block graph, `block²` times smaller, and keeps each node's unknowns together.
+    pub fn with_blocks(
+        dim: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        block: usize,
+    ) -> Result<Self, CholeskyError> {
         if col_ptr.len() != dim + 1 || col_ptr[dim] != row_idx.len() {
             return Err(CholeskyError::BadPattern(format!(
                 "{} column starts and {} rows for dimension {dim}",
@@ -73,10 +87,17 @@ impl SparseCholesky {
             }
         }
         let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, col_ptr, None, row_idx);
+        let blocked = (block > 1 && dim % block == 0)
+            .then(|| block_ordering(dim, col_ptr, row_idx, block))
+            .transpose()?;
+        let ordering = match &blocked {
+            Some((fwd, inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, dim)),
+            None => SymmetricOrdering::Amd,
+        };
         let symbolic = factorize_symbolic_cholesky(
             pattern,
             Side::Lower,
-            SymmetricOrdering::Amd,
+            ordering,
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| CholeskyError::BadPattern(format!("symbolic analysis: {e:?}")))?;
@@ -105,6 +126,11 @@ impl SparseCholesky {
     /// Positions of the diagonal entries in the values array.
     pub fn diagonal_positions(&self) -> &[usize] {
         &self.diagonal
+    }
+
+    /// Whether faer chose its supernodal (dense-block) factorisation.
+    pub fn is_supernodal(&self) -> bool {
+        matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
     }
 
     /// Number of stored entries of the factor (a measure of fill-in).
@@ -156,6 +182,55 @@ impl SparseCholesky {
             stack,
         );
     }
+}
+
+/// Minimum-degree ordering of the block graph, expanded to the unknowns (forward, inverse).
+fn block_ordering(
+    dim: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    block: usize,
+) -> Result<(Vec<usize>, Vec<usize>), CholeskyError> {
+    let nb = dim / block;
+    let mut bcol_ptr = Vec::with_capacity(nb + 1);
+    let mut brow_idx = Vec::new();
+    bcol_ptr.push(0);
+    for bj in 0..nb {
+        let start = brow_idx.len();
+        for j in bj * block..(bj + 1) * block {
+            brow_idx.extend(row_idx[col_ptr[j]..col_ptr[j + 1]].iter().map(|&i| i / block));
+        }
+        brow_idx[start..].sort_unstable();
+        let mut w = start;
+        for r in start..brow_idx.len() {
+            if r == start || brow_idx[r] != brow_idx[w - 1] {
+                brow_idx[w] = brow_idx[r];
+                w += 1;
+            }
+        }
+        brow_idx.truncate(w);
+        bcol_ptr.push(brow_idx.len());
+    }
+    let graph = SymbolicSparseColMatRef::new_checked(nb, nb, &bcol_ptr, None, &brow_idx);
+    let (mut bfwd, mut binv) = (vec![0usize; nb], vec![0usize; nb]);
+    let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(nb, brow_idx.len()));
+    amd::order_maybe_unsorted(
+        &mut bfwd,
+        &mut binv,
+        graph,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| CholeskyError::BadPattern(format!("block ordering: {e:?}")))?;
+    let mut fwd = Vec::with_capacity(dim);
+    for &b in &bfwd {
+        fwd.extend(b * block..(b + 1) * block);
+    }
+    let mut inv = vec![0; dim];
+    for (new, &old) in fwd.iter().enumerate() {
+        inv[old] = new;
+    }
+    Ok((fwd, inv))
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //! again on the next iteration, so it vanishes near a regular solution.
 
 use super::cholesky::{CholeskyError, SparseCholesky};
-use super::line_search::{backtrack, LineSearchParams, Trial};
+use super::line_search::{backtrack, minimise_along, LineSearchParams, Trial};
 use super::{Evaluations, Progress, Report, SparseHessian, Termination};
 
 /// Newton's parameters.
@@ -21,6 +21,9 @@ pub struct NewtonParams {
     /// First diagonal shift tried after a failed factorisation, relative to the largest
     /// diagonal entry.
     pub initial_shift: f64,
+    /// When the full step is not accepted, minimise along the Newton direction (a few cheap
+    /// gradient evaluations) instead of backtracking to the first acceptable point.
+    pub minimise_along_direction: bool,
 }
 
 impl Default for NewtonParams {
@@ -30,6 +33,7 @@ impl Default for NewtonParams {
             max_iterations: 200,
             line_search: LineSearchParams::default(),
             initial_shift: 1e-10,
+            minimise_along_direction: true,
         }
     }
 }
@@ -42,6 +46,8 @@ pub struct Newton {
     step: Vec<f64>,
     trial_x: Vec<f64>,
     trial_grad: Vec<f64>,
+    best_x: Vec<f64>,
+    best_grad: Vec<f64>,
     /// Shift that worked last, relative to the largest diagonal entry (0: none needed).
     shift: f64,
 }
@@ -59,6 +65,8 @@ impl Newton {
             step: vec![0.0; n],
             trial_x: vec![0.0; n],
             trial_grad: vec![0.0; n],
+            best_x: vec![0.0; n],
+            best_grad: vec![0.0; n],
             shift: 0.0,
         })
     }
@@ -135,17 +143,43 @@ impl Newton {
                 x: &mut self.trial_x,
                 grad: &mut self.trial_grad,
             };
-            let Some(accepted) = backtrack(
-                problem,
-                x,
-                value,
-                residual,
-                &self.step,
-                slope,
-                &mut trial,
-                &params.line_search,
-                &mut counts,
-            ) else {
+            let accepted = if params.minimise_along_direction {
+                let mut best = Trial {
+                    x: &mut self.best_x,
+                    grad: &mut self.best_grad,
+                };
+                let found = minimise_along(
+                    problem,
+                    x,
+                    value,
+                    residual,
+                    &self.step,
+                    slope,
+                    1.0,
+                    &mut trial,
+                    &mut best,
+                    &params.line_search,
+                    &mut counts,
+                );
+                if found.is_some() {
+                    self.trial_x.copy_from_slice(&self.best_x);
+                    self.trial_grad.copy_from_slice(&self.best_grad);
+                }
+                found
+            } else {
+                backtrack(
+                    problem,
+                    x,
+                    value,
+                    residual,
+                    &self.step,
+                    slope,
+                    &mut trial,
+                    &params.line_search,
+                    &mut counts,
+                )
+            };
+            let Some(accepted) = accepted else {
                 return report(
                     Termination::LineSearchFailed,
                     iterations,

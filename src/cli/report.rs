@@ -1,0 +1,182 @@
+//! What the command line prints and writes: the JSON object, the readable table, the pictures
+//! and meshes, and the comparison with the paper's figures.
+
+use codend::export::{twine_stretches, write_front_view, write_medit, write_side_view, write_vtu};
+use codend::scene::{Method, Scene, SceneConfig};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// The paper's max stretch of its scenes (Section 5); the square's is not given.
+const PAPER_MAX_STRETCH: [(&str, Option<f64>, u32); 4] = [
+    ("paper-circle", Some(1.000_684_9), 10_667),
+    ("paper-ellipse", Some(1.001_494_5), 13_206),
+    ("paper-square", None, 0),
+    ("paper-four-knots", Some(1.0154), 12_998),
+];
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Newton => "newton",
+        Method::Cg => "cg",
+    }
+}
+
+/// The `--json` object (field names are a contract; add, never rename).
+pub fn json(scene: &Scene, name: &str, config: &SceneConfig) -> String {
+    let o = scene.outputs();
+    let r = scene.last_report();
+    let v = |x: nalgebra::Vector3<f64>| [x.x, x.y, x.z];
+    json!({
+        "scene": name,
+        "codend": v(o.codend),
+        "opening_force": v(o.opening_force),
+        "applied_load": v(o.applied_load),
+        "max_stretch": o.max_stretch,
+        "max_tension": o.max_tension,
+        "energy": o.energy,
+        "iterations": r.iterations,
+        "residual": o.residual,
+        "converged": r.converged,
+        "termination": r.termination.to_string(),
+        "solve_seconds": r.seconds,
+        "nodes": scene.net().nodes.len(),
+        "twines": scene.net().twines.len(),
+        "free_nodes": scene.net().free_count(),
+        "slack_twines": o.slack_twines,
+        "length": o.length,
+        "max_radius": o.max_radius,
+        "method": method_name(config.solver.method),
+        "tolerance": config.solver.tolerance,
+        "factorisations": r.factorisations,
+        "gradients": r.gradients,
+        "substeps": r.substeps,
+    })
+    .to_string()
+}
+
+/// The readable table.
+pub fn table(scene: &Scene, name: &str, config: &SceneConfig) -> String {
+    let o = scene.outputs();
+    let r = scene.last_report();
+    let net = scene.net();
+    let mut s = String::new();
+    let mut line = |k: &str, v: String| s.push_str(&format!("  {k:<22} {v}\n"));
+    line("scene", name.to_string());
+    line(
+        "net",
+        format!(
+            "{} nodes, {} twines, {} free nodes",
+            net.nodes.len(),
+            net.twines.len(),
+            net.free_count()
+        ),
+    );
+    line(
+        "solver",
+        format!(
+            "{} to {:.1e} N: {} after {} iterations ({} factorisations, {} gradients) in {:.3} s",
+            method_name(config.solver.method),
+            config.solver.tolerance,
+            r.termination,
+            r.iterations,
+            r.factorisations,
+            r.gradients,
+            r.seconds
+        ),
+    );
+    line("residual", format!("{:.3e} N", o.residual));
+    line(
+        "cod-end position",
+        format!("({:.9}, {:.3e}, {:.3e}) m", o.codend.x, o.codend.y, o.codend.z),
+    );
+    line(
+        "force on opening",
+        format!(
+            "({:.6}, {:.3e}, {:.3e}) N",
+            o.opening_force.x, o.opening_force.y, o.opening_force.z
+        ),
+    );
+    line(
+        "applied load",
+        format!(
+            "({:.6}, {:.3e}, {:.3e}) N",
+            o.applied_load.x, o.applied_load.y, o.applied_load.z
+        ),
+    );
+    line("max stretch", format!("{:.10}", o.max_stretch));
+    line("max tension", format!("{:.6} N", o.max_tension));
+    line("slack twines", o.slack_twines.to_string());
+    line("energy", format!("{:.9} J", o.energy));
+    line("net length", format!("{:.6} m", o.length));
+    line("max radius", format!("{:.6} m", o.max_radius));
+    s
+}
+
+/// Writes NAME.mesh, NAME.vtu, NAME-side.png and NAME-front.png into `dir`.
+pub fn write_pictures(scene: &Scene, name: &str, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let net = scene.net();
+    let x = scene.positions();
+    let o = scene.outputs();
+    let title = format!(
+        "{name}: cod-end at x = {:.3} m, max stretch {:.6}, drag {:.2} N",
+        o.codend.x, o.max_stretch, o.opening_force.x
+    );
+    let paths = [
+        dir.join(format!("{name}.mesh")),
+        dir.join(format!("{name}.vtu")),
+        dir.join(format!("{name}-side.png")),
+        dir.join(format!("{name}-front.png")),
+    ];
+    let err = |p: &Path, e: std::io::Error| format!("cannot write {}: {e}", p.display());
+    write_medit(&paths[0], net, x).map_err(|e| err(&paths[0], e))?;
+    write_vtu(&paths[1], net, x, &twine_stretches(net, x)).map_err(|e| err(&paths[1], e))?;
+    write_side_view(&paths[2], net, x, &title).map_err(|e| err(&paths[2], e))?;
+    write_front_view(&paths[3], net, x, &title).map_err(|e| err(&paths[3], e))?;
+    Ok(paths.to_vec())
+}
+
+/// Solves the four paper scenes and prints ours beside the paper's figures.
+pub fn paper_comparison(dir: &Path) -> Result<(), String> {
+    println!(
+        "{:<18} {:>6} {:>10} {:>8} {:>12} {:>13} {:>13} {:>10}",
+        "scene", "iters", "residual", "time s", "cod-end x m", "max stretch", "paper", "paper CG it"
+    );
+    for (name, paper, paper_iterations) in PAPER_MAX_STRETCH {
+        let config = SceneConfig::builtin(name).expect("built-in scene");
+        let scene = Scene::new(&config, None).map_err(|e| format!("{name}: {e}"))?;
+        let o = scene.outputs();
+        let r = scene.last_report();
+        println!(
+            "{:<18} {:>6} {:>10.2e} {:>8.3} {:>12.6} {:>13.7} {:>13} {:>10}",
+            name,
+            r.iterations,
+            o.residual,
+            r.seconds,
+            o.codend.x,
+            o.max_stretch,
+            paper.map_or("-".into(), |p| format!("{p:.7}")),
+            if paper_iterations > 0 {
+                paper_iterations.to_string()
+            } else {
+                "-".into()
+            }
+        );
+        write_pictures(&scene, name, dir)?;
+    }
+    println!(
+        "\nWhy ours differ from the paper's figures: our equilibria are converged to a residual \
+         force below 1e-6 N at every knot and agree with an independent solver's to 1e-9 \
+         (shared/reference/paper-scenes.json). The paper stopped its Polak-Ribiere CG by a \
+         relative energy change below 1e-9 (averaged over past iterations), which on these \
+         stiff nets leaves residual forces of newtons: the energy is flat while the shape is \
+         still moving (the paper notes visible changes in its last 4,000 iterations). An \
+         independent PR-CG passes the paper's circle value 1.0006849 at about 15,000 \
+         iterations with a 7 N residual. The paper also leaves details of its net \
+         construction unstated (the closing of the cod-end, the exact cone), so its figures \
+         are an unconverged point on a slightly different net; `codend solve SCENE --method \
+         cg` shows our own PR-CG's progress. Pictures and meshes are in {}.",
+        dir.display()
+    );
+    Ok(())
+}

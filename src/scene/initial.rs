@@ -1,0 +1,182 @@
+//! Initial configuration of a generated cod-end: the axisymmetric one-sector equilibrium
+//! (exact for a circular opening under axial flow), mapped onto the real opening.
+//!
+//! Why: from the paper's cone Newton needs ~55 iterations on the paper net, each a full sparse
+//! factorisation; the one-sector problem has ~200 unknowns and costs well under a millisecond
+//! per iteration. Where the opening is not a circle, the sector solution is solved for the
+//! circle of the same perimeter and each row is blended from the opening's shape (at x = 0) to
+//! the circle, with weight `exp(−x / R)`: the opening's influence fades over about one radius.
+
+use crate::model::{AxisymmetricCodend, LoadModel, TwineLaw};
+use crate::net::{Codend, Opening, CONE_STRETCH};
+use crate::solver::{Newton, NewtonParams, Objective, SparseHessian};
+use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+/// Tolerance of the one-sector solve, N: well below any full-solve tolerance in use, so that the
+/// circle's full solve starts at its answer; further digits are the full Newton's job.
+const SECTOR_TOLERANCE: f64 = 1e-9;
+
+struct Sector<'a>(&'a AxisymmetricCodend);
+
+impl Objective for Sector<'_> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn value(&mut self, x: &[f64]) -> f64 {
+        self.0.value(x)
+    }
+    fn value_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+        self.0.value_gradient(x, g)
+    }
+    fn residual(&self, g: &[f64]) -> f64 {
+        self.0.max_knot_force(g)
+    }
+}
+
+impl SparseHessian for Sector<'_> {
+    fn hessian_pattern(&self) -> (&[usize], &[usize]) {
+        self.0.pattern()
+    }
+    fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        self.0.hessian_values(x, values)
+    }
+}
+
+/// Per-knot axial and radial loads of a load model at `speed` (m/s), N.
+fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
+    match *loads {
+        LoadModel::Paper {
+            drag_per_knot,
+            lift_per_knot,
+            reference_speed,
+        } => {
+            let s = (speed / reference_speed).powi(2);
+            (drag_per_knot * s, lift_per_knot * s)
+        }
+        LoadModel::TwineDrag {
+            friction_coefficient,
+            water_density,
+            drag_coefficient,
+            twine_diameter,
+            lift_per_knot,
+            reference_speed,
+        } => {
+            // Each knot gets half of each of its four twines: two twines' worth.
+            let per_twine = 0.5
+                * friction_coefficient
+                * water_density
+                * drag_coefficient
+                * twine_diameter
+                * mesh_side
+                * speed
+                * speed;
+            (2.0 * per_twine, lift_per_knot * (speed / reference_speed).powi(2))
+        }
+    }
+}
+
+/// Radius of the circle with the perimeter of the opening polygon through the row-0 knots, m.
+fn equivalent_radius(codend: &Codend) -> f64 {
+    let points = codend.opening_positions();
+    let perimeter: f64 = (0..points.len())
+        .map(|c| (points[(c + 1) % points.len()] - points[c]).norm())
+        .sum();
+    perimeter / (2.0 * PI)
+}
+
+/// The initial configuration for `codend` under `loads` at flow speed `speed` (m/s); the
+/// paper's cone when the sector solve does not converge.
+pub(crate) fn initial_configuration(
+    codend: &Codend,
+    law: &TwineLaw,
+    loads: &LoadModel,
+    speed: f64,
+) -> Vec<Vector3<f64>> {
+    let spec = codend.spec;
+    let radius = equivalent_radius(codend);
+    let (axial, radial) = knot_loads(loads, speed, spec.mesh_side);
+    if !(axial > 0.0) {
+        return codend.cone(CONE_STRETCH);
+    }
+    let problem = AxisymmetricCodend::new(
+        spec.meshes_around,
+        spec.rows(),
+        spec.mesh_side,
+        radius,
+        law.clone(),
+        axial,
+        radial,
+    );
+    let mut z = problem.cone(CONE_STRETCH);
+    let mut sector = Sector(&problem);
+    let Ok(mut newton) = Newton::new(&sector) else {
+        return codend.cone(CONE_STRETCH);
+    };
+    let params = NewtonParams {
+        tolerance: SECTOR_TOLERANCE,
+        max_iterations: 500,
+        ..Default::default()
+    };
+    let report = newton.minimise(&mut sector, &mut z, &params, |_| {});
+    if !report.termination.converged() {
+        return codend.cone(CONE_STRETCH);
+    }
+    map_to_net(codend, &z, radius)
+}
+
+/// Places knot (r, c) at radius `R_r` along a direction blended from the opening's shape to the
+/// circle, then sets the row positions along x so that no twine is stretched more than the
+/// sector's twines of the same row (where the shape differs from the circle the lateral chords
+/// differ, and keeping the sector's spacing would overstretch some twines by percents).
+fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
+    let n = codend.spec.meshes_around;
+    let rows = codend.spec.rows();
+    let circular = matches!(codend.opening, Opening::Ellipse { a, b } if a == b);
+    let sector_x = |r: usize| if r == 0 { 0.0 } else { z[2 * (r - 1)] };
+    let sector_radius = |r: usize| if r == 0 { radius } else { z[2 * (r - 1) + 1] };
+    let mut nodes = Vec::with_capacity(rows * n + 1);
+    for r in 0..rows {
+        let weight = if circular { 0.0 } else { (-sector_x(r) / radius).exp() };
+        for c in 0..n {
+            let u = codend.angle[r * n + c];
+            let round = Vector3::new(0.0, (2.0 * PI * u).cos(), (2.0 * PI * u).sin());
+            let shaped = codend.opening.point(u) / radius;
+            nodes.push((shaped * weight + round * (1.0 - weight)) * sector_radius(r));
+        }
+    }
+    nodes.push(Vector3::zeros());
+    for (i, fixed) in codend.net.fixed.iter().enumerate().take(n) {
+        if *fixed {
+            nodes[i] = codend.net.nodes[i];
+        }
+    }
+    // Axial positions row by row: the sector's spacing, shortened where a twine to the previous
+    // row would be longer than the sector's twine of that row.
+    let mut previous_x = 0.0;
+    for r in 1..=rows {
+        let sector_dx = if r < rows { sector_x(r) } else { z[z.len() - 1] } - sector_x(r - 1);
+        let sector_lateral2 = if r < rows {
+            let (ra, rb) = (sector_radius(r - 1), sector_radius(r));
+            ra * ra + rb * rb - 2.0 * ra * rb * (PI / n as f64).cos()
+        } else {
+            sector_radius(r - 1).powi(2)
+        };
+        let longest2 = sector_dx * sector_dx + sector_lateral2;
+        let mut dx = sector_dx;
+        let range = if r < rows { r * n..(r + 1) * n } else { rows * n..rows * n + 1 };
+        for i in range.clone() {
+            for t in codend.net.twines.iter().filter(|t| t.b == i) {
+                let (a, b) = (nodes[t.a], nodes[i]);
+                let lateral2 = (b.y - a.y).powi(2) + (b.z - a.z).powi(2);
+                dx = dx.min((longest2 - lateral2).max(0.0).sqrt());
+            }
+        }
+        let x = previous_x + dx;
+        for i in range {
+            nodes[i].x = x;
+        }
+        previous_x = x;
+    }
+    nodes
+}
