@@ -144,8 +144,8 @@ impl From<NetError> for SceneError {
     }
 }
 
-/// Adapts the model's energy to the solvers' traits.
-struct EnergyObjective<'a>(&'a TotalEnergy);
+/// Adapts the model's energy to the solvers' traits (public for benchmarks and tests).
+pub struct EnergyObjective<'a>(pub &'a TotalEnergy);
 
 impl Objective for EnergyObjective<'_> {
     fn dim(&self) -> usize {
@@ -430,7 +430,10 @@ impl Scene {
         let from = self.state.inputs;
         match self.solve_once(target, total, progress) {
             Ok(()) => Ok(()),
-            Err(SceneError::NotConverged(_)) if depth < self.settings.max_continuation_depth => {
+            // Halving helps only when the inputs change: a cold solve has nothing to split.
+            Err(SceneError::NotConverged(_))
+                if depth < self.settings.max_continuation_depth && from != target =>
+            {
                 let mid = from.lerp(&target, 0.5);
                 self.reach(mid, depth + 1, total, progress)?;
                 self.reach(target, depth + 1, total, progress)

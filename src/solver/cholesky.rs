@@ -128,6 +128,11 @@ impl SparseCholesky {
         &self.diagonal
     }
 
+    /// Whether the last numeric factorisation succeeded (and a solve is possible).
+    pub fn is_factorised(&self) -> bool {
+        self.factorised
+    }
+
     /// Whether faer chose its supernodal (dense-block) factorisation.
     pub fn is_supernodal(&self) -> bool {
         matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))

@@ -24,6 +24,13 @@ pub struct NewtonParams {
     /// When the full step is not accepted, minimise along the Newton direction (a few cheap
     /// gradient evaluations) instead of backtracking to the first acceptable point.
     pub minimise_along_direction: bool,
+    /// Lagged factorisation: start from the factorisation left by the previous call (or
+    /// iteration) and take chord steps with it as long as each cuts the residual by at least
+    /// `lagged_contraction`; refactorise otherwise. A warm start after a small input change then
+    /// costs triangular solves instead of factorisations.
+    pub reuse_factorisation: bool,
+    /// Residual ratio a chord step must reach to keep the old factorisation.
+    pub lagged_contraction: f64,
 }
 
 impl Default for NewtonParams {
@@ -34,6 +41,8 @@ impl Default for NewtonParams {
             line_search: LineSearchParams::default(),
             initial_shift: 1e-10,
             minimise_along_direction: true,
+            reuse_factorisation: true,
+            lagged_contraction: 0.2,
         }
     }
 }
@@ -97,6 +106,8 @@ impl Newton {
         counts.gradients += 1;
         let mut residual = problem.residual(&self.grad);
         let mut iterations = 0;
+        // A chord step (with a factorisation of an earlier point) is tried only when one exists.
+        let mut chord = params.reuse_factorisation && self.cholesky.is_factorised();
         let report = |termination, iterations, residual, value, counts| Report {
             termination,
             iterations,
@@ -116,16 +127,19 @@ impl Newton {
             }
             iterations += 1;
 
-            problem.hessian_values(x, &mut self.hessian);
-            counts.hessians += 1;
-            if self.factorise_shifted(params, &mut counts).is_err() {
-                return report(
-                    Termination::FactorisationFailed,
-                    iterations,
-                    residual,
-                    value,
-                    counts,
-                );
+            let chord_step = chord;
+            if !chord_step {
+                problem.hessian_values(x, &mut self.hessian);
+                counts.hessians += 1;
+                if self.factorise_shifted(params, &mut counts).is_err() {
+                    return report(
+                        Termination::FactorisationFailed,
+                        iterations,
+                        residual,
+                        value,
+                        counts,
+                    );
+                }
             }
             for (s, g) in self.step.iter_mut().zip(&self.grad) {
                 *s = -g;
@@ -180,6 +194,11 @@ impl Newton {
                 )
             };
             let Some(accepted) = accepted else {
+                if chord_step {
+                    // The old factorisation gave a useless direction: refactorise and retry.
+                    chord = false;
+                    continue;
+                }
                 return report(
                     Termination::LineSearchFailed,
                     iterations,
@@ -191,6 +210,9 @@ impl Newton {
             x.copy_from_slice(&self.trial_x);
             self.grad.copy_from_slice(&self.trial_grad);
             value = accepted.value;
+            // Keep the factorisation while it contracts the residual fast enough.
+            chord = params.reuse_factorisation
+                && accepted.residual <= params.lagged_contraction * residual;
             residual = accepted.residual;
             progress(Progress {
                 iteration: iterations,

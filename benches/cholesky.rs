@@ -1,0 +1,80 @@
+//! The sparse Cholesky on the paper net's Hessian (30,903 unknowns): symbolic analysis,
+//! numeric factorisation and solve, for faer's supernodal and simplicial factorisations with
+//! the scalar AMD ordering and with AMD on the 3×3 node blocks. Medians of repeated runs.
+//!
+//! `cargo bench --bench cholesky` (env `CODEND_BENCH_REPEATS`, default 9).
+
+use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
+use codend::scene::{Scene, SceneConfig};
+use codend::solver::SparseCholesky;
+use nalgebra::Vector3;
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let repeats: usize = std::env::var("CODEND_BENCH_REPEATS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(9);
+    let config = SceneConfig::builtin("paper-circle").expect("built-in");
+    let scene = Scene::new(&config, None).expect("paper net solves");
+    let codend = scene.codend().expect("cod-end");
+    let mut energy = TotalEnergy::new(scene.net(), scene.law().clone(), SlackStiffness::default());
+    energy.set_reference(scene.positions());
+    let radial: Vec<_> = (0..scene.net().nodes.len())
+        .map(|i| codend.radial_direction(i))
+        .collect();
+    let mut loads = vec![Vector3::zeros(); radial.len()];
+    LoadModel::paper().nodal_loads(scene.net(), &radial, Vector3::x(), &mut loads);
+    energy.set_loads(&loads);
+    let z = vec![0.0; energy.dim()];
+    let pattern = energy.pattern().clone();
+    let mut values = vec![0.0; pattern.row_idx.len()];
+    energy.hessian_values(&z, &mut values);
+    let mut rhs0 = vec![0.0; energy.dim()];
+    energy.value_gradient(&z, &mut rhs0);
+    rhs0.iter_mut().for_each(|v| *v = 1.0 + *v);
+
+    println!(
+        "## Sparse Cholesky on the paper net's Hessian ({} unknowns, {} stored lower entries)\n\n\
+         Command: `cargo bench --bench cholesky`; medians of {repeats} runs, sequential.\n",
+        pattern.dim,
+        pattern.row_idx.len()
+    );
+    println!("| variant | symbolic ms | numeric ms | solve ms | factor entries | supernodal |");
+    println!("|---|---|---|---|---|---|");
+    for (name, block) in [("faer, AMD on unknowns", 1), ("faer, AMD on node blocks", 3)] {
+        let mut symbolic = Vec::new();
+        let mut numeric = Vec::new();
+        let mut solve = Vec::new();
+        let mut last = None;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            let mut chol =
+                SparseCholesky::with_blocks(pattern.dim, &pattern.col_ptr, &pattern.row_idx, block)
+                    .expect("pattern");
+            symbolic.push(t.elapsed().as_secs_f64() * 1e3);
+            let t = Instant::now();
+            chol.factorise(&values).expect("positive definite at equilibrium");
+            numeric.push(t.elapsed().as_secs_f64() * 1e3);
+            let mut rhs = rhs0.clone();
+            let t = Instant::now();
+            chol.solve_in_place(&mut rhs);
+            solve.push(t.elapsed().as_secs_f64() * 1e3);
+            last = Some(chol);
+        }
+        let chol = last.expect("ran");
+        println!(
+            "| {name} | {:.1} | {:.1} | {:.2} | {} | {} |",
+            median(symbolic),
+            median(numeric),
+            median(solve),
+            chol.factor_entries(),
+            chol.is_supernodal()
+        );
+    }
+}
