@@ -6,7 +6,9 @@
 //! `fmi` (C ABI) → `scene` (inputs, outputs, warm start) → `solver` and `model` → `net`.
 
 pub mod export;
+pub mod fmi;
 pub mod model;
 pub mod net;
+pub mod package;
 pub mod scene;
 pub mod solver;

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! codend solve SCENE [--json] [--method newton|cg] [--tol N] [--max-iterations K] [--out DIR]
-//! codend paper [--out DIR]
+//! codend paper [--out DIR] [--paper-cg CAP]
 //! codend fmu [--out PATH] [--library PATH]
 //! codend demo [--out DIR]
 //! ```
@@ -20,8 +20,10 @@ const USAGE: &str = "usage:
       solve a scene (a JSON scene file or one of: paper-circle, paper-ellipse, paper-square,
       paper-four-knots); without --json print a table and write DIR/NAME.mesh (medit),
       DIR/NAME.vtu (ParaView), DIR/NAME-side.png and DIR/NAME-front.png (default DIR: out)
-  codend paper [--out DIR]
-      solve the four paper scenes and print ours beside the paper's max stretch
+  codend paper [--out DIR] [--paper-cg CAP]
+      solve the four paper scenes and print ours beside the paper's max stretch; with
+      --paper-cg also run the paper's method (PR-CG from its cone, its stopping rule: relative
+      energy change averaged over 10 iterations < 1e-9), capped at CAP iterations
   codend fmu [--out PATH] [--library PATH]
       package CodEnd.fmu (default PATH: CodEnd.fmu) from the cdylib next to this program
   codend demo [--out DIR]
@@ -36,6 +38,8 @@ struct Options {
     max_iterations: Option<usize>,
     out: Option<PathBuf>,
     library: Option<PathBuf>,
+    /// `paper --paper-cg [CAP]`: also run the paper's method, capped at CAP iterations.
+    paper_cg: Option<usize>,
 }
 
 fn parse(args: &[String]) -> Result<Options, String> {
@@ -47,6 +51,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
         max_iterations: None,
         out: None,
         library: None,
+        paper_cg: None,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -81,6 +86,13 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--out" => o.out = Some(PathBuf::from(value("--out")?)),
             "--library" => o.library = Some(PathBuf::from(value("--library")?)),
+            "--paper-cg" => {
+                let v = value("--paper-cg")?;
+                o.paper_cg = Some(
+                    v.parse()
+                        .map_err(|_| format!("--paper-cg: '{v}' is not an iteration count"))?,
+                );
+            }
             s if s.starts_with("--") => return Err(format!("unknown option {s}")),
             s => o.positional.push(s.to_string()),
         }
@@ -145,7 +157,7 @@ fn solve(o: &Options) -> Result<(), String> {
 
 fn paper(o: &Options) -> Result<(), String> {
     let dir = o.out.clone().unwrap_or_else(|| PathBuf::from("out"));
-    report::paper_comparison(&dir)
+    report::paper_comparison(&dir, o.paper_cg)
 }
 
 fn fmu(o: &Options) -> Result<PathBuf, String> {
@@ -175,6 +187,7 @@ fn demo(o: &Options) -> Result<(), String> {
         max_iterations: None,
         out: o.out.clone(),
         library: None,
+        paper_cg: None,
     };
     solve(&solve_options)?;
     let fmu_options = Options {

@@ -2,7 +2,11 @@
 //! and meshes, and the comparison with the paper's figures.
 
 use codend::export::{twine_stretches, write_front_view, write_medit, write_side_view, write_vtu};
-use codend::scene::{Method, Scene, SceneConfig};
+use codend::model::{LoadModel, NetForces, SlackStiffness, TotalEnergy};
+use codend::net::CONE_STRETCH;
+use codend::scene::{EnergyObjective, Method, Scene, SceneConfig};
+use codend::solver::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
+use nalgebra::Vector3;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -136,8 +140,43 @@ pub fn write_pictures(scene: &Scene, name: &str, dir: &Path) -> Result<Vec<PathB
     Ok(paths.to_vec())
 }
 
-/// Solves the four paper scenes and prints ours beside the paper's figures.
-pub fn paper_comparison(dir: &Path) -> Result<(), String> {
+/// Runs the paper's method on a scene: PR-CG from the paper's cone, stopped by the paper's rule
+/// (relative energy change averaged over the last 10 iterations below 1e-9) or at `cap`
+/// iterations. Returns (iterations, residual N, max stretch, cod-end x m, why it stopped).
+fn paper_cg(scene: &Scene, cap: usize) -> (usize, f64, f64, f64, String) {
+    let codend = scene.codend().expect("built-in scenes are cod-ends");
+    let net = scene.net();
+    let cone = codend.cone(CONE_STRETCH);
+    let mut energy = TotalEnergy::new(net, scene.law().clone(), SlackStiffness::default());
+    energy.set_reference(&cone);
+    let radial: Vec<_> = (0..net.nodes.len()).map(|i| codend.radial_direction(i)).collect();
+    let mut loads = vec![Vector3::zeros(); net.nodes.len()];
+    LoadModel::paper().nodal_loads(net, &radial, scene.inputs().flow, &mut loads);
+    energy.set_loads(&loads);
+    let mut objective = EnergyObjective(&energy);
+    let mut z = vec![0.0; energy.dim()];
+    let params = ConjugateGradientParams {
+        tolerance: 1e-12,
+        max_iterations: cap,
+        paper_rule: Some(PaperStoppingRule::default()),
+        ..Default::default()
+    };
+    let report = ConjugateGradient::new(z.len()).minimise(&mut objective, &mut z, &params, |_| {});
+    let mut positions = Vec::new();
+    energy.positions(&z, &mut positions);
+    let forces = NetForces::compute(net, scene.law(), &positions);
+    (
+        report.iterations,
+        report.residual,
+        forces.max_stretch,
+        positions[codend.codend_node].x,
+        report.termination.to_string(),
+    )
+}
+
+/// Solves the four paper scenes and prints ours beside the paper's figures; with `paper_cg`
+/// also runs the paper's own method (PR-CG from the cone with its stopping rule).
+pub fn paper_comparison(dir: &Path, paper_cg_cap: Option<usize>) -> Result<(), String> {
     println!(
         "{:<18} {:>6} {:>10} {:>8} {:>12} {:>13} {:>13} {:>10}",
         "scene", "iters", "residual", "time s", "cod-end x m", "max stretch", "paper", "paper CG it"
@@ -163,6 +202,20 @@ pub fn paper_comparison(dir: &Path) -> Result<(), String> {
             }
         );
         write_pictures(&scene, name, dir)?;
+        if let Some(cap) = paper_cg_cap {
+            let (iterations, residual, stretch, x, why) = paper_cg(&scene, cap);
+            println!(
+                "{:<18} {:>6} {:>10.2e} {:>8} {:>12.6} {:>13.7}   <- paper's method: PR-CG from \
+                 the cone, {why}; cod-end off ours by {:.2e} m",
+                "  paper's CG",
+                iterations,
+                residual,
+                "",
+                x,
+                stretch,
+                (x - o.codend.x).abs()
+            );
+        }
     }
     println!(
         "\nWhy ours differ from the paper's figures: our equilibria are converged to a residual \

@@ -269,10 +269,11 @@ mod tests {
     #[test]
     fn gradient_and_hessian_match_finite_differences() {
         let p = AxisymmetricCodend::new(12, 8, 0.05, 0.15, TwineLaw::paper(), 0.03, 0.016);
-        let mut z = p.cone(1.01);
-        // perturb so that lengths differ row to row
+        // 3 % stretch (1.5 mm) and perturbations of at most 0.2 mm keep every twine taut, where
+        // the Hessian is exact (slack twines get a regularisation that FD cannot see).
+        let mut z = p.cone(1.03);
         for (i, v) in z.iter_mut().enumerate() {
-            *v += 1e-3 * ((i * 7 % 5) as f64 - 2.0);
+            *v += 1e-4 * ((i * 7 % 5) as f64 - 2.0);
         }
         let n = p.dim();
         let mut g = vec![0.0; n];
@@ -299,7 +300,12 @@ mod tests {
             for q in cp[j]..cp[j + 1] {
                 let i = ri[q];
                 let fd = (gp[i] - gm[i]) / (2.0 * h);
-                assert!((fd - vals[q]).abs() < 1e-4 * (1.0 + vals[q].abs()), "({i},{j})");
+                // FD of an analytic gradient with h = 1e-7: error ~ ε·|g|/h + h²·|g'''| ≪ 1e-4
+                assert!(
+                    (fd - vals[q]).abs() < 1e-4 * (1.0 + vals[q].abs()),
+                    "({i},{j}): {fd} vs {}",
+                    vals[q]
+                );
             }
         }
     }

@@ -13,6 +13,7 @@
 use super::law::TwineLaw;
 use crate::net::Net;
 use nalgebra::{Matrix3, Vector3};
+use std::cell::Cell;
 
 /// Marker for a fixed node in the node → unknown map.
 const FIXED: usize = usize::MAX;
@@ -78,6 +79,9 @@ pub struct TotalEnergy {
     loads: Vec<Vector3<f64>>,
     pattern: HessianPattern,
     slots: Vec<TwineSlot>,
+    /// Multiplier in (0, 1] of the slack-twine stiffness, lowered by the solver when the
+    /// regularisation makes its steps too short (see [`TotalEnergy::set_slack_scale`]).
+    slack_scale: Cell<f64>,
 }
 
 impl TotalEnergy {
@@ -152,6 +156,7 @@ impl TotalEnergy {
                 row_idx,
             },
             slots,
+            slack_scale: Cell::new(1.0),
         };
         energy.set_reference(&net.nodes);
         energy
@@ -297,11 +302,19 @@ impl TotalEnergy {
             .fold(0.0, f64::max)
     }
 
+    /// Scales the slack-twine stiffness of later Hessians by `scale` ∈ (0, 1] (1: as set in
+    /// [`SlackStiffness`]). Where twines stay slack at the solution the regularisation is the
+    /// only stiffness in some directions and makes Newton steps too short; scaling it down
+    /// there restores fast convergence.
+    pub fn set_slack_scale(&self, scale: f64) {
+        self.slack_scale.set(scale.clamp(f64::MIN_POSITIVE, 1.0));
+    }
+
     /// Twine stiffness block `∂²e/∂x_b²` (3×3, N/m), with the slack regularisation.
     #[inline]
     fn twine_block(&self, d: &Vector3<f64>, l0: f64) -> Matrix3<f64> {
         let length = d.norm();
-        let k1 = self.law.k[0];
+        let k1 = self.law.k[0] * self.slack_scale.get();
         if length <= 0.0 {
             return Matrix3::identity() * (self.slack.axial_fraction * k1 / l0);
         }

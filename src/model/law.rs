@@ -22,8 +22,8 @@ impl fmt::Display for LawError {
 }
 impl std::error::Error for LawError {}
 
-/// Largest strain at which convexity of the law is checked (100 %: far beyond any twine).
-const CONVEXITY_CHECK_STRAIN: f64 = 1.0;
+/// Sample points per grid (uniform and geometric) of the convexity check of a law.
+const SAMPLES: usize = 2000;
 
 impl TwineLaw {
     /// The paper's cubic law (4.5): k = 2777, −7884, 86618 N.
@@ -38,8 +38,11 @@ impl TwineLaw {
         TwineLaw { k: vec![k] }
     }
 
-    /// Checks: at least one coefficient, all finite, k_1 > 0, and `W'' > 0` for strains in
-    /// [0, 100 %] so that the energy is convex and increasing where a net can go.
+    /// Checks: at least one coefficient, all finite, k_1 > 0, the highest nonzero coefficient
+    /// > 0, and `W''(t) > 0` for every strain s = t − 1 ≥ 0, so that the energy is convex and
+    /// coercive (tension grows without bound). `W''` is a polynomial in s; beyond the Cauchy
+    /// bound of its roots it has the sign of its leading term, so sampling [0, bound] finely
+    /// (uniformly and geometrically) finds any dip below zero.
     pub fn validate(&self) -> Result<(), LawError> {
         if self.k.is_empty() {
             return Err(LawError("no coefficients".into()));
@@ -53,8 +56,32 @@ impl TwineLaw {
                 self.k[0]
             )));
         }
-        for i in 0..=1000 {
-            let s = CONVEXITY_CHECK_STRAIN * i as f64 / 1000.0;
+        let (top, lead) = self
+            .k
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|(_, k)| **k != 0.0)
+            .map(|(p, k)| (p, *k))
+            .expect("k1 > 0");
+        if lead < 0.0 {
+            return Err(LawError(format!(
+                "k{} = {lead} N: the highest coefficient must be > 0, or the tension falls \
+                 without bound at large stretch",
+                top + 1
+            )));
+        }
+        // Cauchy bound of the roots of W''(s) = Σ (p+1) k_{p+1} s^p.
+        let lead_w2 = (top as f64 + 1.0) * lead;
+        let bound = 1.0
+            + self.k[..top]
+                .iter()
+                .enumerate()
+                .map(|(p, k)| ((p as f64 + 1.0) * k / lead_w2).abs())
+                .fold(0.0, f64::max);
+        let uniform = (0..=SAMPLES).map(|i| bound * i as f64 / SAMPLES as f64);
+        let geometric = (0..=SAMPLES).map(|i| bound * (1e-9f64).powf(i as f64 / SAMPLES as f64));
+        for s in uniform.chain(geometric) {
             let w2 = self.stiffness(1.0 + s);
             if w2 <= 0.0 {
                 return Err(LawError(format!(
@@ -166,6 +193,9 @@ mod tests {
         assert!(TwineLaw::paper().validate().is_ok());
         assert!(TwineLaw { k: vec![100.0, -10_000.0] }.validate().is_err());
         assert!(TwineLaw { k: vec![f64::NAN] }.validate().is_err());
+        // convex near t = 1 but softening at large strain (W'' < 0 for s between ~3.1 and ~74)
+        assert!(TwineLaw { k: vec![2777.0, 0.0, -100.0, 1.0] }.validate().is_err());
+        assert!(TwineLaw { k: vec![2777.0, 5.0] }.validate().is_ok());
         assert!(TwineLaw { k: vec![] }.validate().is_err());
     }
 }

@@ -76,8 +76,15 @@ fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
     }
 }
 
-/// Radius of the circle with the perimeter of the opening polygon through the row-0 knots, m.
+/// Radius of the sector problem, m: the circle's own radius (where the sector solution is
+/// exact), else the radius of the circle with the perimeter of the opening polygon through the
+/// row-0 knots (the net's circumference at the opening decides how open its meshes are).
 fn equivalent_radius(codend: &Codend) -> f64 {
+    if let Opening::Ellipse { a, b } = codend.opening {
+        if a == b {
+            return a;
+        }
+    }
     let points = codend.opening_positions();
     let perimeter: f64 = (0..points.len())
         .map(|c| (points[(c + 1) % points.len()] - points[c]).norm())

@@ -173,6 +173,9 @@ impl SparseHessian for EnergyObjective<'_> {
     fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
         self.0.hessian_values(x, values)
     }
+    fn set_regularisation(&mut self, scale: f64) {
+        self.0.set_slack_scale(scale)
+    }
 }
 
 /// One simulation of one net.
@@ -324,9 +327,29 @@ impl Scene {
                 expected: self.state.positions.len(),
             });
         }
+        if let Some(i) = state.positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(StateError::Corrupt(format!(
+                "node {i} position {:?} is not finite",
+                state.positions[i]
+            )));
+        }
+        state
+            .inputs
+            .validate()
+            .map_err(|e| StateError::Corrupt(e.to_string()))?;
         self.geometry.set_opening_size(state.inputs.opening_a, state.inputs.opening_b)?;
         self.state = state.clone();
         Ok(())
+    }
+
+    /// Drops what the solver carries from one solve to the next (the lagged factorisation and
+    /// its shift; the symbolic analysis stays), so that the next solve is a function of the
+    /// state alone: a master that restores a saved state and steps again gets the original
+    /// run's outputs bit for bit. Call it when a state is saved and when one is restored.
+    pub fn forget_solver_history(&mut self) {
+        if let Some(newton) = self.newton.as_mut() {
+            newton.forget_factorisation();
+        }
     }
 
     /// Moves to new inputs: no work when they equal the current ones; otherwise a warm-started

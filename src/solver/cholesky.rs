@@ -128,6 +128,11 @@ impl SparseCholesky {
         &self.diagonal
     }
 
+    /// Marks the factorisation as gone (a solve then panics until the next `factorise`).
+    pub fn invalidate(&mut self) {
+        self.factorised = false;
+    }
+
     /// Whether the last numeric factorisation succeeded (and a solve is possible).
     pub fn is_factorised(&self) -> bool {
         self.factorised

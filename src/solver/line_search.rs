@@ -1,8 +1,10 @@
 //! Line searches along a descent direction `d` from `x`.
 //!
 //! Near the optimum the energy change of a good step drops below rounding, so a search that
-//! checks only the energy stalls: both searches also accept a step that leaves the energy
-//! unchanged to rounding and reduces the residual force.
+//! checks only the energy stalls. Where the energy change is within rounding, both searches
+//! decide by what stays accurate: a step is accepted if it reduces the residual force, or (the
+//! CG search) if the trapezoid estimate of the energy change from the directional derivatives,
+//! `α (φ'(0) + φ'(α)) / 2`, is a decrease (the approximate Wolfe test of Hager and Zhang).
 
 use super::{Evaluations, Objective};
 
@@ -141,8 +143,10 @@ pub(crate) fn minimise_along<P: Objective>(
         }
         let s = dot(trial.grad, d);
         let r = problem.residual(trial.grad);
-        let decrease = f <= value + params.armijo * alpha * slope;
-        let flat_but_better = f <= value + noise && r < residual;
+        let flat = (f - value).abs() <= noise;
+        let decrease = f <= value + params.armijo * alpha * slope
+            || flat && 0.5 * alpha * (slope + s) <= params.armijo * alpha * slope;
+        let flat_but_better = flat && r < residual;
         if decrease || flat_but_better {
             let better = best_found.as_ref().is_none_or(|b| f < b.value);
             if better {

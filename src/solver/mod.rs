@@ -44,6 +44,9 @@ pub trait SparseHessian: Objective {
     fn hessian_pattern(&self) -> (&[usize], &[usize]);
     /// Hessian values at `x` in pattern order.
     fn hessian_values(&mut self, x: &[f64], values: &mut [f64]);
+    /// Scale in (0, 1] of any regularisation the Hessian carries where the true one is
+    /// singular; Newton lowers it when its steps come out too short. Default: no-op.
+    fn set_regularisation(&mut self, _scale: f64) {}
 }
 
 /// Why a minimiser stopped.

@@ -10,6 +10,10 @@ use super::cholesky::{CholeskyError, SparseCholesky};
 use super::line_search::{backtrack, minimise_along, LineSearchParams, Trial};
 use super::{Evaluations, Progress, Report, SparseHessian, Termination};
 
+/// Smallest regularisation scale Newton asks for: far below any stiffness that matters, above
+/// the point where the shift of a failed factorisation would have to take over every step.
+const MIN_REGULARISATION: f64 = 1e-8;
+
 /// Newton's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonParams {
@@ -85,6 +89,13 @@ impl Newton {
         self.grad.len()
     }
 
+    /// Forgets what carries over from one call to the next (the lagged factorisation and the
+    /// diagonal shift), keeping the symbolic analysis: the next call depends on its start alone.
+    pub fn forget_factorisation(&mut self) {
+        self.cholesky.invalidate();
+        self.shift = 0.0;
+    }
+
     /// Gradient at the last point reached by [`Newton::minimise`].
     pub fn gradient(&self) -> &[f64] {
         &self.grad
@@ -108,6 +119,10 @@ impl Newton {
         let mut iterations = 0;
         // A chord step (with a factorisation of an earlier point) is tried only when one exists.
         let mut chord = params.reuse_factorisation && self.cholesky.is_factorised();
+        // Regularisation scale: lowered when full steps are too short (the regularisation
+        // dominates), raised back when steps must be cut (far from the solution).
+        let mut regularisation = 1.0;
+        problem.set_regularisation(regularisation);
         let report = |termination, iterations, residual, value, counts| Report {
             termination,
             iterations,
@@ -210,6 +225,12 @@ impl Newton {
             x.copy_from_slice(&self.trial_x);
             self.grad.copy_from_slice(&self.trial_grad);
             value = accepted.value;
+            if accepted.step > 1.5 {
+                regularisation = (regularisation * 0.1).max(MIN_REGULARISATION);
+            } else if accepted.step < 0.5 {
+                regularisation = (regularisation * 10.0).min(1.0);
+            }
+            problem.set_regularisation(regularisation);
             // Keep the factorisation while it contracts the residual fast enough.
             chord = params.reuse_factorisation
                 && accepted.residual <= params.lagged_contraction * residual;
@@ -282,8 +303,10 @@ mod tests {
         let mut p = Chain::new(300, 50.0);
         let mut newton = Newton::new(&p).unwrap();
         let mut x = vec![0.0; 300];
+        // Pure Newton (no lagged factorisation, whose chord steps converge only linearly).
         let params = NewtonParams {
             tolerance: 1e-10,
+            reuse_factorisation: false,
             ..Default::default()
         };
         let mut residuals = Vec::new();
@@ -296,6 +319,34 @@ mod tests {
         // quadratic convergence at the end: the last ratio r_k / r_{k-1}^2 is bounded
         let n = residuals.len();
         assert!(residuals[n - 1] < residuals[n - 2] * residuals[n - 2] * 1e3 + 1e-12);
+    }
+
+    #[test]
+    fn lagged_factorisation_reaches_the_same_minimiser_with_fewer_factorisations() {
+        let n = 300;
+        let tight = NewtonParams {
+            tolerance: 1e-10,
+            reuse_factorisation: false,
+            ..Default::default()
+        };
+        let mut p = Chain::new(n, 50.0);
+        let mut x_pure = vec![0.0; n];
+        let pure = Newton::new(&p).unwrap().minimise(&mut p, &mut x_pure, &tight, |_| {});
+        let lagged_params = NewtonParams {
+            reuse_factorisation: true,
+            ..tight
+        };
+        let mut x_lag = vec![0.0; n];
+        let lagged = Newton::new(&p)
+            .unwrap()
+            .minimise(&mut p, &mut x_lag, &lagged_params, |_| {});
+        assert_eq!(lagged.termination, Termination::Converged, "{lagged:?}");
+        assert!(lagged.evaluations.factorisations <= pure.evaluations.factorisations);
+        // Both stop at residual ≤ 1e-10; the coupling a = 50 keeps the Hessian well conditioned
+        // at the minimiser, so the two stopping points agree to ~1e-10.
+        for i in 0..n {
+            assert!((x_pure[i] - x_lag[i]).abs() < 1e-9, "{i}");
+        }
     }
 
     #[test]

@@ -1,0 +1,242 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The FMI interface of CodEnd.fmu: the one source of truth. build.rs reads this file, checks it
+  (unique names and value references, units, ModelStructure) and generates the Rust variable
+  table the FMU dispatches on; the packaged modelDescription.xml is this text with @GUID@
+  replaced by a deterministic GUID (a name-based UUID of this text), so any change of the
+  interface changes the GUID that fmi2Instantiate checks.
+
+  Frame: the opening frame. x runs along the net axis from the opening towards the cod-end; the
+  opening lies in the plane x = 0, centred on the axis; y and z are transverse.
+
+  Value references: parameters 1-99, inputs 100-199, outputs 200-299, calculated parameters
+  300-399. They are unique across types and stable: add new variables, never renumber.
+-->
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="CodEnd"
+  guid="@GUID@"
+  description="Static equilibrium of a trawl cod-end net in a current (Le Dret, Lewandowski, Priour, Chagneau): knots and twines, the opening held on a closed curve, a polynomial twine law and flow loads. Every step warm-starts the solver from the previous equilibrium."
+  author="codend"
+  version="0.1.0"
+  license="MIT"
+  generationTool="codend build.rs"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+
+  <CoSimulation
+    modelIdentifier="CodEnd"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
+  </UnitDefinitions>
+
+  <LogCategories>
+    <Category name="logStatusWarning" description="Warnings: the step succeeded but something is worth a look."/>
+    <Category name="logStatusDiscard" description="Steps that returned fmi2Discard: no equilibrium reached at the new inputs; the previous one is kept."/>
+    <Category name="logStatusError" description="Calls that returned fmi2Error: bad values, wrong call order, NULL pointers, unknown value references, initialisation failures."/>
+    <Category name="logStatusFatal" description="Calls that returned fmi2Fatal (not used: every failure leaves the instance usable through fmi2SetFMUstate or fmi2Reset)."/>
+    <Category name="logNonlinearSystems" description="The equilibrium solver: one line per Newton or CG iteration (energy, largest nodal residual force, step) and a summary per solve."/>
+    <Category name="logSingularLinearSystems" description="Hessian factorisation trouble (tension-only twines make it singular where twines are slack)."/>
+    <Category name="logAll" description="Everything above."/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
+
+  <ModelVariables>
+    <!-- 1 --><ScalarVariable name="net.meshesAround" valueReference="1" causality="parameter" variability="fixed" initial="exact"
+      description="Meshes around the circumference of the generated diamond-mesh cod-end (N). The largest opening radius the net reaches is N*meshSide/pi.">
+      <Integer start="100" min="3" max="100000"/></ScalarVariable>
+    <!-- 2 --><ScalarVariable name="net.meshesAlong" valueReference="2" causality="parameter" variability="fixed" initial="exact"
+      description="Meshes along the generated cod-end (M): 2M knot rows plus the cod-end node.">
+      <Integer start="52" min="1" max="100000"/></ScalarVariable>
+    <!-- 3 --><ScalarVariable name="net.meshSide" valueReference="3" causality="parameter" variability="fixed" initial="exact"
+      description="Mesh side = twine rest length l0 of the generated cod-end; must be finite and > 0.">
+      <Real start="0.05" unit="m" min="0"/></ScalarVariable>
+    <!-- 4 --><ScalarVariable name="net.file" valueReference="4" causality="parameter" variability="fixed" initial="exact"
+      description="Optional net in the library's JSON net format (nodes, twines, fixed, loads) instead of the generator. A relative path resolves against the FMU's resources folder. Its fixed knots are taken to be on the opening of size (opening.a, opening.b) at initialisation; later opening inputs scale them in y and z. Empty: use the generator.">
+      <String start=""/></ScalarVariable>
+    <!-- 5 --><ScalarVariable name="twine.k1" valueReference="5" causality="parameter" variability="fixed" initial="exact"
+      description="Twine law: tension T(t) = k1 (t-1) + k2 (t-1)^2 + k3 (t-1)^3 for a stretch t = L/l0 > 1, zero when slack. k1 must be > 0.">
+      <Real start="2777" unit="N"/></ScalarVariable>
+    <!-- 6 --><ScalarVariable name="twine.k2" valueReference="6" causality="parameter" variability="fixed" initial="exact"
+      description="Twine law, quadratic coefficient (see twine.k1). The law must stiffen for strains up to 100 %.">
+      <Real start="-7884" unit="N"/></ScalarVariable>
+    <!-- 7 --><ScalarVariable name="twine.k3" valueReference="7" causality="parameter" variability="fixed" initial="exact"
+      description="Twine law, cubic coefficient (see twine.k1).">
+      <Real start="86618" unit="N"/></ScalarVariable>
+    <!-- 8 --><ScalarVariable name="opening.shape" valueReference="8" causality="parameter" variability="fixed" initial="exact"
+      description="Opening shape: 1 ellipse with semi-axes (opening.a along y, opening.b along z); 2 rectangle with half-sides (opening.a, opening.b); 3 only four knots attached, at the ellipse points u = 0, 1/4, 1/2, 3/4. An Integer, not an Enumeration: some masters ignore FMI 2 enumerations.">
+      <Integer start="1" min="1" max="3"/></ScalarVariable>
+    <!-- 9 --><ScalarVariable name="loads.model" valueReference="9" causality="parameter" variability="fixed" initial="exact"
+      description="Flow loads: 1 the paper's dead loads per knot (loads.dragPerKnot along the flow, loads.liftPerKnot radial, both scaled by (|U|/loads.referenceSpeed)^2); 2 the per-twine drag formula (3.2) F = 1/2 f rho Cd d l0 |U| U, half to each end knot, plus the same radial lift.">
+      <Integer start="1" min="1" max="2"/></ScalarVariable>
+    <!-- 10 --><ScalarVariable name="loads.dragPerKnot" valueReference="10" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 1: drag on every free knot at the reference speed, along the flow; finite and >= 0.">
+      <Real start="0.03" unit="N" min="0"/></ScalarVariable>
+    <!-- 11 --><ScalarVariable name="loads.liftPerKnot" valueReference="11" causality="parameter" variability="fixed" initial="exact"
+      description="Loads models 1 and 2: radial lift on every free knot at the reference speed (the cod-end node gets none); finite and >= 0.">
+      <Real start="0.016" unit="N" min="0"/></ScalarVariable>
+    <!-- 12 --><ScalarVariable name="loads.referenceSpeed" valueReference="12" causality="parameter" variability="fixed" initial="exact"
+      description="Speed at which loads.dragPerKnot and loads.liftPerKnot hold; finite and > 0.">
+      <Real start="1" unit="m/s" min="0"/></ScalarVariable>
+    <!-- 13 --><ScalarVariable name="twine.diameter" valueReference="13" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 2: twine diameter d; finite and >= 0.">
+      <Real start="0.004" unit="m" min="0"/></ScalarVariable>
+    <!-- 14 --><ScalarVariable name="water.density" valueReference="14" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 2: water density rho; finite and >= 0.">
+      <Real start="1025" unit="kg/m3" min="0"/></ScalarVariable>
+    <!-- 15 --><ScalarVariable name="loads.frictionCoefficient" valueReference="15" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 2: twine friction coefficient f; finite and >= 0.">
+      <Real start="0.08" unit="1" min="0"/></ScalarVariable>
+    <!-- 16 --><ScalarVariable name="loads.dragCoefficient" valueReference="16" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 2: twine drag coefficient Cd; finite and >= 0.">
+      <Real start="1.8" unit="1" min="0"/></ScalarVariable>
+    <!-- 17 --><ScalarVariable name="solver.method" valueReference="17" causality="parameter" variability="fixed" initial="exact"
+      description="Equilibrium solver: 1 damped Newton with the exact sparse Hessian (fast); 2 the paper's Polak-Ribiere conjugate gradient (slow baseline: raise solver.maxIterations to about 200000).">
+      <Integer start="1" min="1" max="2"/></ScalarVariable>
+    <!-- 18 --><ScalarVariable name="solver.tolerance" valueReference="18" causality="parameter" variability="fixed" initial="exact"
+      description="A solve stops when the largest nodal residual force is below this; finite and > 0.">
+      <Real start="1e-06" unit="N" min="0"/></ScalarVariable>
+    <!-- 19 --><ScalarVariable name="solver.maxIterations" valueReference="19" causality="parameter" variability="fixed" initial="exact"
+      description="Iteration cap per solve (Newton steps or CG directions). 200 is ample for Newton; CG needs far more (about 200000 on the paper net). A step that hits it is retried by continuation, then returns fmi2Discard.">
+      <Integer start="200" min="1"/></ScalarVariable>
+    <!-- 20 --><ScalarVariable name="solver.maxContinuationDepth" valueReference="20" causality="parameter" variability="fixed" initial="exact"
+      description="Continuation: a step whose solve fails is retried by halving the input change, up to this many times in a row, before it returns fmi2Discard.">
+      <Integer start="5" min="0" max="30"/></ScalarVariable>
+
+    <!-- 21 --><ScalarVariable name="flow.x" valueReference="100" causality="input" variability="continuous"
+      description="Water velocity relative to the opening frame, x (along the net axis).">
+      <Real start="1" unit="m/s"/></ScalarVariable>
+    <!-- 22 --><ScalarVariable name="flow.y" valueReference="101" causality="input" variability="continuous"
+      description="Water velocity relative to the opening frame, y.">
+      <Real start="0" unit="m/s"/></ScalarVariable>
+    <!-- 23 --><ScalarVariable name="flow.z" valueReference="102" causality="input" variability="continuous"
+      description="Water velocity relative to the opening frame, z.">
+      <Real start="0" unit="m/s"/></ScalarVariable>
+    <!-- 24 --><ScalarVariable name="opening.a" valueReference="103" causality="input" variability="continuous"
+      description="Opening semi-axis along y (ellipse, four knots) or half-side along y (rectangle); finite and > 0. An opening the net cannot reach makes the step return fmi2Discard.">
+      <Real start="0.8" unit="m" min="0"/></ScalarVariable>
+    <!-- 25 --><ScalarVariable name="opening.b" valueReference="104" causality="input" variability="continuous"
+      description="Opening semi-axis along z (ellipse, four knots) or half-side along z (rectangle); finite and > 0.">
+      <Real start="0.8" unit="m" min="0"/></ScalarVariable>
+
+    <!-- 26 --><ScalarVariable name="codend.x" valueReference="200" causality="output" variability="continuous" initial="calculated"
+      description="Cod-end node position, x: how far the net reaches behind the opening (for a net file: the free knot furthest along x).">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 27 --><ScalarVariable name="codend.y" valueReference="201" causality="output" variability="continuous" initial="calculated"
+      description="Cod-end node position, y.">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 28 --><ScalarVariable name="codend.z" valueReference="202" causality="output" variability="continuous" initial="calculated"
+      description="Cod-end node position, z.">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 29 --><ScalarVariable name="drag.x" valueReference="203" causality="output" variability="continuous" initial="calculated"
+      description="Force the net exerts on the opening (sum of the twine pulls on the fixed knots), x: what a warp or frame model receives. At equilibrium it equals the total flow load.">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 30 --><ScalarVariable name="drag.y" valueReference="204" causality="output" variability="continuous" initial="calculated"
+      description="Force the net exerts on the opening, y.">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 31 --><ScalarVariable name="drag.z" valueReference="205" causality="output" variability="continuous" initial="calculated"
+      description="Force the net exerts on the opening, z.">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 32 --><ScalarVariable name="stretch.max" valueReference="206" causality="output" variability="continuous" initial="calculated"
+      description="Largest twine stretch L/l0.">
+      <Real unit="1"/></ScalarVariable>
+    <!-- 33 --><ScalarVariable name="tension.max" valueReference="207" causality="output" variability="continuous" initial="calculated"
+      description="Largest twine tension.">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 34 --><ScalarVariable name="solver.iterations" valueReference="208" causality="output" variability="discrete" initial="calculated"
+      description="Solver iterations of the last step (all continuation sub-steps); 0 when the inputs had not changed and the step did no solve.">
+      <Integer/></ScalarVariable>
+    <!-- 35 --><ScalarVariable name="solver.residual" valueReference="209" causality="output" variability="continuous" initial="calculated"
+      description="Largest nodal residual force of the current equilibrium (recomputed from the positions, independent of the solver).">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 36 --><ScalarVariable name="solver.converged" valueReference="210" causality="output" variability="discrete" initial="calculated"
+      description="Whether the last step ended at an equilibrium within solver.tolerance (false after a step that returned fmi2Discard; the outputs then still describe the previous equilibrium).">
+      <Boolean/></ScalarVariable>
+    <!-- 37 --><ScalarVariable name="net.length" valueReference="211" causality="output" variability="continuous" initial="calculated"
+      description="Length of the net behind the opening: the largest knot x.">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 38 --><ScalarVariable name="net.maxRadius" valueReference="212" causality="output" variability="continuous" initial="calculated"
+      description="Largest knot distance from the net axis.">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 39 --><ScalarVariable name="energy" valueReference="213" causality="output" variability="continuous" initial="calculated"
+      description="Total energy of the equilibrium: twine elastic energy minus the work of the flow loads.">
+      <Real unit="J"/></ScalarVariable>
+    <!-- 40 --><ScalarVariable name="solver.substeps" valueReference="214" causality="output" variability="discrete" initial="calculated"
+      description="Solves done in the last step: 1 normally, more when continuation split a large input change, 0 when the step did no solve.">
+      <Integer/></ScalarVariable>
+    <!-- 41 --><ScalarVariable name="solver.slackTwines" valueReference="215" causality="output" variability="discrete" initial="calculated"
+      description="Twines of the current equilibrium that are slack (L &lt;= l0, no tension).">
+      <Integer/></ScalarVariable>
+    <!-- 42 --><ScalarVariable name="solver.solveTime" valueReference="216" causality="output" variability="continuous" initial="calculated"
+      description="Wall-clock time of the last step's solve (0 when it did no solve). Differs from run to run: leave it out of reproducibility checks.">
+      <Real unit="s"/></ScalarVariable>
+
+    <!-- 43 --><ScalarVariable name="net.nodes" valueReference="300" causality="calculatedParameter" variability="fixed" initial="calculated"
+      description="Knots of the net, fixed ones included.">
+      <Integer/></ScalarVariable>
+    <!-- 44 --><ScalarVariable name="net.twines" valueReference="301" causality="calculatedParameter" variability="fixed" initial="calculated"
+      description="Twines of the net.">
+      <Integer/></ScalarVariable>
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

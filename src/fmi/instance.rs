@@ -1,0 +1,694 @@
+//! One FMU instance: the parameter and input values, the scene (built at
+//! `fmi2ExitInitializationMode`, or earlier when an output is read in initialisation mode), the
+//! communication time, the last step's report and the saved FMU states.
+//!
+//! Failure policy (what the master sees):
+//! - a call that changes nothing — wrong order, NULL pointer, unknown value reference, a value
+//!   refused by a setter (NaN, infinite, out of bounds, non-positive size) — returns `fmi2Error`
+//!   with a message and leaves the instance exactly as it was (a refused value is not stored);
+//! - a step that reaches no equilibrium (no convergence within the iteration cap and the
+//!   continuation depth, an opening the net cannot reach) returns `fmi2Discard` with a message;
+//!   the instance keeps the previous equilibrium and enters StepFailed, from which the master
+//!   restores a state saved before the step (`fmi2SetFMUstate`) and goes on;
+//! - a failure to build the net or its first equilibrium at `fmi2ExitInitializationMode`
+//!   returns `fmi2Error` and enters the Error state (fix the parameters after `fmi2Reset`).
+
+// The fmi2StatusKind constants keep their C names, also in patterns.
+#![allow(non_upper_case_globals)]
+
+mod parameters;
+mod states;
+
+use super::boundary::{Failure, Machine, Outcome};
+use super::logger::{Category, Logger};
+use super::state::{SavedScene, Snapshot, StepReport};
+use super::types::*;
+use super::variables::*;
+use crate::model::{LoadModel, TwineLaw};
+use crate::net::{CodendSpec, Opening};
+use crate::scene::{Inputs, Method, NetSource, Scene, SceneConfig, SceneError, SolverSettings};
+use crate::solver::Progress;
+use nalgebra::Vector3;
+use std::collections::BTreeMap;
+use std::ffi::{c_char, CString};
+use std::path::PathBuf;
+
+/// Largest net the FMU builds, knots: far beyond the 400×200-mesh nets of the stress tests,
+/// and small enough that a typo in a mesh count fails with a message instead of exhausting
+/// memory.
+pub const MAX_KNOTS: usize = 4_000_000;
+
+/// A value of a parameter or input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(CString),
+    /// Outputs and calculated parameters: computed, not stored.
+    Computed,
+}
+
+impl Value {
+    fn start(v: &Variable) -> Value {
+        match v.start {
+            Some(Start::Real(x)) => Value::Real(x),
+            Some(Start::Integer(i)) => Value::Integer(i),
+            Some(Start::Boolean(b)) => Value::Boolean(b),
+            Some(Start::String(s)) => {
+                Value::String(CString::new(s).expect("XML strings have no NUL"))
+            }
+            None => Value::Computed,
+        }
+    }
+
+    fn kind(&self) -> Option<Kind> {
+        match self {
+            Value::Real(_) => Some(Kind::Real),
+            Value::Integer(_) => Some(Kind::Integer),
+            Value::Boolean(_) => Some(Kind::Boolean),
+            Value::String(_) => Some(Kind::String),
+            Value::Computed => None,
+        }
+    }
+}
+
+/// The scene and what it was built with.
+struct Built {
+    scene: Scene,
+    /// Opening size at construction, m (a net file's fixed knots are scaled relative to it).
+    opening: (f64, f64),
+}
+
+/// One instance.
+pub struct Instance {
+    logger: Logger,
+    /// The resources folder, or why there is none.
+    resources: Result<PathBuf, String>,
+    machine: Machine,
+    /// Communication time of the current equilibrium, s.
+    time: f64,
+    start_time: f64,
+    /// Parameter and input values, indexed like [`VARIABLES`].
+    values: Vec<Value>,
+    built: Option<Built>,
+    report: StepReport,
+    /// FMU states handed out by fmi2GetFMUstate, by address. Owned here so that freeing the
+    /// instance frees them and an unknown pointer is refused, not dereferenced.
+    states: BTreeMap<usize, Box<Snapshot>>,
+}
+
+impl Instance {
+    pub fn new(logger: Logger, resources: Result<PathBuf, String>) -> Self {
+        Instance {
+            logger,
+            resources,
+            machine: Machine::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            values: VARIABLES.iter().map(Value::start).collect(),
+            built: None,
+            report: StepReport::default(),
+            states: BTreeMap::new(),
+        }
+    }
+
+    pub fn machine(&self) -> Machine {
+        self.machine
+    }
+
+    pub fn set_machine(&mut self, machine: Machine) {
+        self.machine = machine;
+    }
+
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Life cycle
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Outcome {
+        self.logger
+            .set_debug_logging(on, categories)
+            .map_err(Failure::error)?;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Outcome {
+        if !start_time.is_finite() {
+            return Err(Failure::error(format!(
+                "startTime = {start_time} is not finite"
+            )));
+        }
+        if let Some(stop) = stop_time {
+            if stop.is_nan() || stop < start_time {
+                return Err(Failure::error(format!(
+                    "stopTime = {stop} is before startTime = {start_time}"
+                )));
+            }
+        }
+        self.start_time = start_time;
+        self.time = start_time;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Outcome {
+        self.machine = Machine::InitializationMode;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Computes the first equilibrium (if an output read has not done so already) at the
+    /// current inputs.
+    pub fn exit_initialization_mode(&mut self) -> Outcome {
+        self.ensure_equilibrium().map_err(Failure::broken)?;
+        self.time = self.start_time;
+        self.machine = Machine::StepComplete;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn terminate(&mut self) -> Outcome {
+        self.machine = Machine::Terminated;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Back to the state after fmi2Instantiate: start values, no scene, time 0. Saved FMU
+    /// states stay valid (they carry their own parameters).
+    pub fn reset(&mut self) -> Outcome {
+        self.values = VARIABLES.iter().map(Value::start).collect();
+        self.built = None;
+        self.report = StepReport::default();
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.machine = Machine::Instantiated;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Getters and setters. Every value reference is checked before anything is written.
+
+    fn lookup(&self, kind: Kind, vr: fmi2ValueReference) -> Result<&'static Variable, Failure> {
+        let v = by_value_reference(vr)
+            .ok_or_else(|| Failure::error(format!("unknown value reference {vr}")))?;
+        if v.kind != kind {
+            return Err(Failure::error(format!(
+                "value reference {vr} is {} of type {}, not {}",
+                v.name,
+                v.kind.name(),
+                kind.name()
+            )));
+        }
+        Ok(v)
+    }
+
+    /// Checks the references of a get and prepares the equilibrium the outputs come from.
+    fn prepare_get(&mut self, kind: Kind, vrs: &[fmi2ValueReference]) -> Result<(), Failure> {
+        let mut computed = false;
+        for &vr in vrs {
+            let v = self.lookup(kind, vr)?;
+            computed |= matches!(v.role, Role::Output(_) | Role::Calculated(_));
+        }
+        if computed {
+            if self.machine == Machine::InitializationMode {
+                // Outputs in initialisation mode are those of the current parameters and inputs.
+                self.ensure_equilibrium().map_err(Failure::error)?;
+            } else if self.built.is_none() {
+                return Err(Failure::error(
+                    "no equilibrium to read outputs from: the initialisation failed",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The value of a checked variable (outputs need `prepare_get`).
+    fn read(&self, v: &Variable) -> Value {
+        let index = match v.role {
+            Role::Parameter(p) => p.index(),
+            Role::Input(i) => i.index(),
+            Role::Output(o) => return self.output(o),
+            Role::Calculated(c) => return self.calculated(c),
+        };
+        self.values[index].clone()
+    }
+
+    fn output(&self, output: Output) -> Value {
+        let built = self.built.as_ref().expect("prepare_get checked");
+        let o = built.scene.outputs();
+        let r = &self.report;
+        let count = |n: usize| Value::Integer(i32::try_from(n).unwrap_or(i32::MAX));
+        match output {
+            Output::CodendX => Value::Real(o.codend.x),
+            Output::CodendY => Value::Real(o.codend.y),
+            Output::CodendZ => Value::Real(o.codend.z),
+            Output::DragX => Value::Real(o.opening_force.x),
+            Output::DragY => Value::Real(o.opening_force.y),
+            Output::DragZ => Value::Real(o.opening_force.z),
+            Output::StretchMax => Value::Real(o.max_stretch),
+            Output::TensionMax => Value::Real(o.max_tension),
+            Output::SolverIterations => count(r.iterations),
+            Output::SolverResidual => Value::Real(o.residual),
+            Output::SolverConverged => Value::Boolean(r.converged),
+            Output::NetLength => Value::Real(o.length),
+            Output::NetMaxRadius => Value::Real(o.max_radius),
+            Output::Energy => Value::Real(o.energy),
+            Output::SolverSubsteps => count(r.substeps),
+            Output::SolverSlackTwines => count(o.slack_twines),
+            Output::SolverSolveTime => Value::Real(r.seconds),
+        }
+    }
+
+    fn calculated(&self, calculated: Calculated) -> Value {
+        let net = self
+            .built
+            .as_ref()
+            .expect("prepare_get checked")
+            .scene
+            .net();
+        let count = |n: usize| Value::Integer(i32::try_from(n).unwrap_or(i32::MAX));
+        match calculated {
+            Calculated::NetNodes => count(net.nodes.len()),
+            Calculated::NetTwines => count(net.twines.len()),
+        }
+    }
+
+    pub fn get_real(&mut self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Outcome {
+        self.prepare_get(Kind::Real, vrs)?;
+        for (&vr, slot) in vrs.iter().zip(out) {
+            if let Value::Real(x) = self.read(by_value_reference(vr).expect("checked")) {
+                *slot = x;
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2Integer]) -> Outcome {
+        self.prepare_get(Kind::Integer, vrs)?;
+        for (&vr, slot) in vrs.iter().zip(out) {
+            if let Value::Integer(i) = self.read(by_value_reference(vr).expect("checked")) {
+                *slot = i;
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2Boolean]) -> Outcome {
+        self.prepare_get(Kind::Boolean, vrs)?;
+        for (&vr, slot) in vrs.iter().zip(out) {
+            if let Value::Boolean(b) = self.read(by_value_reference(vr).expect("checked")) {
+                *slot = if b { fmi2True } else { fmi2False };
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// The strings point into the instance and stay valid until the value is set again or
+    /// the instance is reset or freed.
+    pub fn get_string(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2String]) -> Outcome {
+        self.prepare_get(Kind::String, vrs)?;
+        for (&vr, slot) in vrs.iter().zip(out) {
+            let v = by_value_reference(vr).expect("checked");
+            let index = match v.role {
+                Role::Parameter(p) => p.index(),
+                Role::Input(i) => i.index(),
+                Role::Output(_) | Role::Calculated(_) => continue,
+            };
+            if let Value::String(s) = &self.values[index] {
+                *slot = s.as_ptr();
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Sets values after checking all of them: one refused value and nothing is stored.
+    fn set(&mut self, kind: Kind, vrs: &[fmi2ValueReference], values: Vec<Value>) -> Outcome {
+        let mut targets = Vec::with_capacity(vrs.len());
+        for (&vr, value) in vrs.iter().zip(values) {
+            let v = self.lookup(kind, vr)?;
+            let index = match v.role {
+                Role::Parameter(p) => {
+                    if !matches!(
+                        self.machine,
+                        Machine::Instantiated | Machine::InitializationMode
+                    ) {
+                        return Err(Failure::error(format!(
+                            "{} is a fixed parameter: it can be set only before \
+                             fmi2ExitInitializationMode",
+                            v.name
+                        )));
+                    }
+                    p.index()
+                }
+                Role::Input(i) => i.index(),
+                Role::Output(_) | Role::Calculated(_) => {
+                    return Err(Failure::error(format!(
+                        "{} is {} {}: it cannot be set",
+                        v.name,
+                        if v.causality == Causality::Output {
+                            "an"
+                        } else {
+                            "a"
+                        },
+                        v.causality.name()
+                    )));
+                }
+            };
+            check_value(v, &value).map_err(Failure::error)?;
+            targets.push((v, index, value));
+        }
+        for (v, index, value) in targets {
+            if self.values[index] != value {
+                if matches!(v.role, Role::Parameter(_)) {
+                    // Only possible before the end of initialisation: the net changes.
+                    self.built = None;
+                }
+                self.values[index] = value;
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn set_real(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> Outcome {
+        self.set(
+            Kind::Real,
+            vrs,
+            values.iter().map(|&x| Value::Real(x)).collect(),
+        )
+    }
+
+    pub fn set_integer(&mut self, vrs: &[fmi2ValueReference], values: &[fmi2Integer]) -> Outcome {
+        self.set(
+            Kind::Integer,
+            vrs,
+            values.iter().map(|&i| Value::Integer(i)).collect(),
+        )
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[fmi2ValueReference], values: &[fmi2Boolean]) -> Outcome {
+        self.set(
+            Kind::Boolean,
+            vrs,
+            values.iter().map(|&b| Value::Boolean(b != 0)).collect(),
+        )
+    }
+
+    /// # Safety
+    /// Each non-NULL pointer in `values` must be a NUL-terminated string.
+    pub unsafe fn set_string(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        values: &[*const c_char],
+    ) -> Outcome {
+        let mut converted = Vec::with_capacity(values.len());
+        for (k, &p) in values.iter().enumerate() {
+            // SAFETY: forwarded from the caller.
+            let s = unsafe { super::ptr::c_str(p, &format!("value[{k}]"))? };
+            converted.push(Value::String(s.to_owned()));
+        }
+        self.set(Kind::String, vrs, converted)
+    }
+
+    /// Makes the scene hold the equilibrium of the current parameters and inputs: builds it
+    /// (cold) if needed, else moves it (warm).
+    fn ensure_equilibrium(&mut self) -> Result<(), String> {
+        let inputs = self.inputs();
+        if self.built.is_none() {
+            let opening = (inputs.opening_a, inputs.opening_b);
+            let (config, base) = self.scene_config(opening, inputs.flow)?;
+            let logger = &self.logger;
+            let scene = if logger.enabled(Category::NonlinearSystems) {
+                Scene::new_with(&config, base.as_deref(), &mut |p| log_progress(logger, p))
+            } else {
+                Scene::new(&config, base.as_deref())
+            }
+            .map_err(|e| format!("no first equilibrium: {e}"))?;
+            self.report = StepReport::from(scene.last_report());
+            self.log_solve("first equilibrium (cold start)");
+            self.built = Some(Built { scene, opening });
+            return Ok(());
+        }
+        self.solve(inputs)
+            .map_err(|e| format!("no equilibrium at the initial inputs: {e}"))
+    }
+
+    /// Moves the scene to `inputs`; on failure the scene is unchanged and the report says
+    /// the step did not converge.
+    fn solve(&mut self, inputs: Inputs) -> Result<(), SceneError> {
+        let built = self.built.as_mut().expect("called with a scene");
+        let logger = &self.logger;
+        let result = if logger.enabled(Category::NonlinearSystems) {
+            built
+                .scene
+                .update_with(inputs, &mut |p| log_progress(logger, p))
+        } else {
+            built.scene.update(inputs)
+        };
+        match result {
+            Ok(report) => {
+                self.report = StepReport::from(report);
+                if report.iterations > 0 {
+                    self.log_solve("equilibrium (warm start)");
+                }
+                Ok(())
+            }
+            Err(e) => {
+                self.report = match &e {
+                    SceneError::NotConverged(r) => StepReport::from(*r),
+                    _ => StepReport::default(),
+                };
+                self.report.converged = false;
+                if matches!(&e, SceneError::NotConverged(r)
+                    if r.termination == crate::solver::Termination::FactorisationFailed)
+                {
+                    self.logger.log(
+                        Category::SingularLinearSystems,
+                        fmi2Status::fmi2OK,
+                        &format!("the Hessian could not be factorised: {e}"),
+                    );
+                }
+                Err(e)
+            }
+        }
+    }
+
+    fn log_solve(&self, what: &str) {
+        if self.logger.enabled(Category::NonlinearSystems) {
+            let r = &self.report;
+            let residual = self
+                .built
+                .as_ref()
+                .map_or(f64::NAN, |b| b.scene.outputs().residual);
+            self.logger.log(
+                Category::NonlinearSystems,
+                fmi2Status::fmi2OK,
+                &format!(
+                    "{what}: {} iterations in {} sub-steps, residual {residual:.3e} N, {:.3} ms",
+                    r.iterations,
+                    r.substeps,
+                    r.seconds * 1e3
+                ),
+            );
+        }
+    }
+
+    // -----------------------------------------------------------------------------------
+    // Co-simulation
+
+    /// One communication step: the equilibrium of the current inputs, warm-started from the
+    /// previous one (no solve at all when the inputs have not changed).
+    pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(Failure::error(format!(
+                "communicationStepSize = {step}; it must be finite and > 0"
+            )));
+        }
+        // Masters add step sizes in their own order: allow rounding, catch real gaps.
+        let tolerance = 1e-9 * self.time.abs().max(1.0);
+        if !current.is_finite() || (current - self.time).abs() > tolerance {
+            return Err(Failure::error(format!(
+                "currentCommunicationPoint = {current} s does not continue from the last \
+                 communication point {} s",
+                self.time
+            )));
+        }
+        let inputs = self.inputs();
+        match self.solve(inputs) {
+            Ok(()) => {
+                self.time = current + step;
+                Ok(fmi2Status::fmi2OK)
+            }
+            Err(e) => {
+                self.machine = Machine::StepFailed;
+                Err(Failure::discard(format!(
+                    "step from t = {current} s to {} s: {e}. The FMU keeps the equilibrium of \
+                     t = {} s; restore an FMU state saved before the step (fmi2SetFMUstate) to \
+                     go on",
+                    current + step,
+                    self.time
+                )))
+            }
+        }
+    }
+
+    pub fn real_status(&self, kind: fmi2StatusKind) -> Result<f64, Failure> {
+        match kind {
+            fmi2LastSuccessfulTime => Ok(self.time),
+            _ => Err(self.unavailable_status(kind, "Real")),
+        }
+    }
+
+    pub fn boolean_status(&self, kind: fmi2StatusKind) -> Result<bool, Failure> {
+        match kind {
+            // The FMU never asks the master to stop: after a failed step it can go on from a
+            // restored state.
+            fmi2Terminated => Ok(false),
+            _ => Err(self.unavailable_status(kind, "Boolean")),
+        }
+    }
+
+}
+
+impl Instance {
+    /// The answer to a status query the FMU has no value for (fmi2Discard, as the standard
+    /// says), or fmi2Error for a kind that does not exist.
+    pub fn unavailable_status(&self, kind: fmi2StatusKind, type_name: &str) -> Failure {
+        status_unavailable(kind, type_name)
+    }
+}
+
+fn status_unavailable(kind: fmi2StatusKind, type_name: &str) -> Failure {
+    let what = match kind {
+        fmi2DoStepStatus => {
+            "fmi2DoStepStatus: fmi2DoStep runs synchronously and never returns fmi2Pending"
+        }
+        fmi2PendingStatus => "fmi2PendingStatus: fmi2DoStep never returns fmi2Pending",
+        fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime is a Real status",
+        fmi2Terminated => "fmi2Terminated is a Boolean status",
+        _ => return Failure::error(format!("{kind} is not an fmi2StatusKind")),
+    };
+    Failure::discard(format!("no {type_name} status for {what}"))
+}
+
+fn log_progress(logger: &Logger, p: Progress) {
+    logger.log(
+        Category::NonlinearSystems,
+        fmi2Status::fmi2OK,
+        &format!(
+            "iteration {}: energy {:.12e} J, largest nodal residual {:.3e} N, step {:.3e}",
+            p.iteration, p.value, p.residual, p.step
+        ),
+    );
+}
+
+/// Whether a value may be stored in a variable: finite, within the XML bounds, and the rules
+/// of each parameter and input (matched exhaustively: a new variable needs a rule).
+pub fn check_value(v: &Variable, value: &Value) -> Result<(), String> {
+    if value.kind() != Some(v.kind) {
+        return Err(format!("a value of the wrong type for {}", v.name));
+    }
+    let number = match value {
+        Value::Real(x) => {
+            if !x.is_finite() {
+                return Err(format!("{} = {x}: it must be finite", v.name));
+            }
+            Some(*x)
+        }
+        Value::Integer(i) => Some(f64::from(*i)),
+        _ => None,
+    };
+    if let Some(x) = number {
+        if let Some(min) = v.min {
+            if x < min {
+                return Err(format!("{} = {x}: it must be >= {min}", v.name));
+            }
+        }
+        if let Some(max) = v.max {
+            if x > max {
+                return Err(format!("{} = {x}: it must be <= {max}", v.name));
+            }
+        }
+    }
+    let positive = || match number {
+        Some(x) if x > 0.0 => Ok(()),
+        _ => Err(format!(
+            "{} = {}: it must be > 0",
+            v.name,
+            number.unwrap_or(f64::NAN)
+        )),
+    };
+    match v.role {
+        Role::Parameter(p) => {
+            use Parameter as P;
+            match p {
+                P::NetMeshSide | P::LoadsReferenceSpeed | P::SolverTolerance | P::TwineK1 => {
+                    positive()
+                }
+                P::NetFile => match value {
+                    Value::String(s) if s.to_str().is_err() => {
+                        Err(format!("{} is not UTF-8", v.name))
+                    }
+                    _ => Ok(()),
+                },
+                P::NetMeshesAround
+                | P::NetMeshesAlong
+                | P::TwineK2
+                | P::TwineK3
+                | P::OpeningShape
+                | P::LoadsModel
+                | P::LoadsDragPerKnot
+                | P::LoadsLiftPerKnot
+                | P::TwineDiameter
+                | P::WaterDensity
+                | P::LoadsFrictionCoefficient
+                | P::LoadsDragCoefficient
+                | P::SolverMethod
+                | P::SolverMaxIterations
+                | P::SolverMaxContinuationDepth => Ok(()),
+            }
+        }
+        Role::Input(i) => match i {
+            Input::FlowX | Input::FlowY | Input::FlowZ => Ok(()),
+            Input::OpeningA | Input::OpeningB => positive(),
+        },
+        Role::Output(_) | Role::Calculated(_) => Err(format!("{} is computed, not set", v.name)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn start_values_pass_their_own_checks() {
+        for v in &VARIABLES {
+            let value = Value::start(v);
+            if value.kind().is_some() {
+                check_value(v, &value).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn computed_values_have_the_types_of_the_table() {
+        let config = SceneConfig {
+            net: NetSource::Codend(CodendSpec {
+                meshes_around: 20,
+                meshes_along: 3,
+                mesh_side: 0.25,
+            }),
+            ..SceneConfig::default()
+        };
+        let mut instance = Instance::new(
+            Logger::new(None, std::ptr::null_mut(), c"test", false),
+            Err("none".into()),
+        );
+        instance.built = Some(Built {
+            scene: Scene::unsolved(&config, None).unwrap(),
+            opening: (0.8, 0.8),
+        });
+        for v in &VARIABLES {
+            let value = instance.read(v);
+            assert_eq!(value.kind(), Some(v.kind), "{}", v.name);
+        }
+    }
+}

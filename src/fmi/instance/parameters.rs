@@ -1,0 +1,123 @@
+//! The parameters and inputs of an instance as the scene's configuration and inputs.
+
+use super::*;
+
+impl Instance {
+    // -----------------------------------------------------------------------------------
+    // The scene
+
+    pub(super) fn real(&self, index: usize) -> f64 {
+        match self.values[index] {
+            Value::Real(x) => x,
+            _ => unreachable!("the table says Real"),
+        }
+    }
+
+    pub(super) fn integer(&self, index: usize) -> i32 {
+        match self.values[index] {
+            Value::Integer(i) => i,
+            _ => unreachable!("the table says Integer"),
+        }
+    }
+
+    pub(super) fn inputs(&self) -> Inputs {
+        Inputs {
+            flow: Vector3::new(
+                self.real(Input::FlowX.index()),
+                self.real(Input::FlowY.index()),
+                self.real(Input::FlowZ.index()),
+            ),
+            opening_a: self.real(Input::OpeningA.index()),
+            opening_b: self.real(Input::OpeningB.index()),
+        }
+    }
+
+    /// The scene configuration of the current parameters, with the opening `(a, b)` and the
+    /// flow given; and the folder a relative net file resolves against.
+    pub(super) fn scene_config(
+        &self,
+        opening: (f64, f64),
+        flow: Vector3<f64>,
+    ) -> Result<(SceneConfig, Option<PathBuf>), String> {
+        use Parameter as P;
+        let p = |x: P| self.real(x.index());
+        let count = |x: P| usize::try_from(self.integer(x.index())).unwrap_or(0);
+        let file = match &self.values[P::NetFile.index()] {
+            Value::String(s) => s
+                .to_str()
+                .map_err(|_| "net.file is not UTF-8".to_string())?
+                .to_string(),
+            _ => unreachable!("the table says String"),
+        };
+        let (net, base) = if file.is_empty() {
+            let spec = CodendSpec {
+                meshes_around: count(P::NetMeshesAround),
+                meshes_along: count(P::NetMeshesAlong),
+                mesh_side: p(P::NetMeshSide),
+            };
+            let knots = spec
+                .meshes_around
+                .saturating_mul(spec.rows())
+                .saturating_add(1);
+            if knots > MAX_KNOTS {
+                return Err(format!(
+                    "net.meshesAround = {} and net.meshesAlong = {} make {knots} knots; the \
+                     FMU builds at most {MAX_KNOTS}",
+                    spec.meshes_around, spec.meshes_along
+                ));
+            }
+            (NetSource::Codend(spec), None)
+        } else if std::path::Path::new(&file).is_absolute() {
+            (NetSource::File { file }, None)
+        } else {
+            let base = self.resources.clone().map_err(|why| {
+                format!("net.file = {file:?} is relative, but there is no resources folder: {why}")
+            })?;
+            (NetSource::File { file }, Some(base))
+        };
+        let (a, b) = opening;
+        let opening = match self.integer(P::OpeningShape.index()) {
+            1 => Opening::Ellipse { a, b },
+            2 => Opening::Rectangle { a, b },
+            3 => Opening::FourKnots { a, b },
+            other => return Err(format!("opening.shape = {other}; it must be 1, 2 or 3")),
+        };
+        let loads = match self.integer(P::LoadsModel.index()) {
+            1 => LoadModel::Paper {
+                drag_per_knot: p(P::LoadsDragPerKnot),
+                lift_per_knot: p(P::LoadsLiftPerKnot),
+                reference_speed: p(P::LoadsReferenceSpeed),
+            },
+            2 => LoadModel::TwineDrag {
+                friction_coefficient: p(P::LoadsFrictionCoefficient),
+                water_density: p(P::WaterDensity),
+                drag_coefficient: p(P::LoadsDragCoefficient),
+                twine_diameter: p(P::TwineDiameter),
+                lift_per_knot: p(P::LoadsLiftPerKnot),
+                reference_speed: p(P::LoadsReferenceSpeed),
+            },
+            other => return Err(format!("loads.model = {other}; it must be 1 or 2")),
+        };
+        let method = match self.integer(P::SolverMethod.index()) {
+            1 => Method::Newton,
+            2 => Method::Cg,
+            other => return Err(format!("solver.method = {other}; it must be 1 or 2")),
+        };
+        let config = SceneConfig {
+            net,
+            opening,
+            law: TwineLaw {
+                k: vec![p(P::TwineK1), p(P::TwineK2), p(P::TwineK3)],
+            },
+            loads,
+            flow: [flow.x, flow.y, flow.z],
+            solver: SolverSettings {
+                method,
+                tolerance: p(P::SolverTolerance),
+                max_iterations: count(P::SolverMaxIterations),
+                max_continuation_depth: count(P::SolverMaxContinuationDepth),
+            },
+        };
+        Ok((config, base))
+    }
+}

@@ -1,0 +1,169 @@
+//! FMU states of an instance: snapshots kept in a registry, applied, (de)serialised.
+
+use super::*;
+
+impl Instance {
+    // -----------------------------------------------------------------------------------
+    // FMU states
+
+    pub(super) fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            machine: self.machine,
+            time: self.time,
+            start_time: self.start_time,
+            values: self.values.clone(),
+            report: self.report,
+            scene: self.built.as_ref().map(|b| SavedScene {
+                opening: b.opening,
+                state: b.scene.state().clone(),
+            }),
+        }
+    }
+
+    pub(super) fn parameters_equal(&self, values: &[Value]) -> bool {
+        Parameter::ALL
+            .iter()
+            .all(|p| self.values[p.index()] == values[p.index()])
+    }
+
+    /// Makes the instance what the snapshot describes. The scene is restored in place when
+    /// it was built from the same parameters, else rebuilt (without a solve) and restored.
+    pub(super) fn apply(&mut self, snapshot: &Snapshot) -> Result<(), String> {
+        let reuse = self.parameters_equal(&snapshot.values)
+            && matches!((&self.built, &snapshot.scene),
+                (Some(b), Some(s)) if b.opening == s.opening);
+        match &snapshot.scene {
+            None => self.built = None,
+            Some(saved) if reuse => {
+                let built = self.built.as_mut().expect("checked");
+                built
+                    .scene
+                    .restore(&saved.state)
+                    .map_err(|e| format!("the state does not fit the scene: {e}"))?;
+                // As after saving: the next solve starts without solver history, so the
+                // restored run repeats the original one exactly.
+                built.scene.forget_solver_history();
+            }
+            Some(saved) => {
+                let previous = std::mem::replace(&mut self.values, snapshot.values.clone());
+                let built = self.rebuild(saved);
+                if built.is_err() {
+                    self.values = previous;
+                }
+                self.built = Some(built?);
+            }
+        }
+        self.values = snapshot.values.clone();
+        self.machine = snapshot.machine;
+        self.time = snapshot.time;
+        self.start_time = snapshot.start_time;
+        self.report = snapshot.report;
+        Ok(())
+    }
+
+    /// A scene for the current parameters holding the saved equilibrium.
+    pub(super) fn rebuild(&self, saved: &SavedScene) -> Result<Built, String> {
+        let flow = saved.state.inputs.flow;
+        let (config, base) = self.scene_config(saved.opening, flow)?;
+        let mut scene = Scene::unsolved(&config, base.as_deref())
+            .map_err(|e| format!("the state's net cannot be built: {e}"))?;
+        scene
+            .restore(&saved.state)
+            .map_err(|e| format!("the state does not fit its net: {e}"))?;
+        Ok(Built {
+            scene,
+            opening: saved.opening,
+        })
+    }
+
+    pub fn get_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Outcome {
+        let snapshot = self.snapshot();
+        // The next solve must not depend on solver history a restore cannot bring back.
+        if let Some(built) = &mut self.built {
+            built.scene.forget_solver_history();
+        }
+        let key = *handle as usize;
+        if !handle.is_null() {
+            // The master hands back one of ours to be overwritten.
+            let slot = self.states.get_mut(&key).ok_or_else(|| {
+                Failure::error("*FMUstate is neither NULL nor a state of this instance")
+            })?;
+            **slot = snapshot;
+            return Ok(fmi2Status::fmi2OK);
+        }
+        *handle = self.keep(snapshot);
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub(super) fn keep(&mut self, snapshot: Snapshot) -> fmi2FMUstate {
+        let boxed = Box::new(snapshot);
+        let ptr = (&*boxed as *const Snapshot).cast_mut().cast();
+        self.states.insert(ptr as usize, boxed);
+        ptr
+    }
+
+    pub(super) fn state(&self, handle: fmi2FMUstate) -> Result<&Snapshot, Failure> {
+        self.states
+            .get(&(handle as usize))
+            .map(|b| &**b)
+            .ok_or_else(|| {
+                Failure::error("FMUstate is not a state of this instance (freed, or NULL)")
+            })
+    }
+
+    pub fn set_fmu_state(&mut self, handle: fmi2FMUstate) -> Outcome {
+        // The scene is restored from a copy: the stored state may be set again later.
+        let snapshot = self.state(handle)?.clone();
+        self.apply(&snapshot).map_err(Failure::error)?;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn free_fmu_state(&mut self, handle: &mut fmi2FMUstate) -> Outcome {
+        if handle.is_null() {
+            return Ok(fmi2Status::fmi2OK);
+        }
+        self.states
+            .remove(&(*handle as usize))
+            .ok_or_else(|| Failure::error("*FMUstate is not a state of this instance"))?;
+        *handle = std::ptr::null_mut();
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn serialized_size(&self, handle: fmi2FMUstate) -> Result<usize, Failure> {
+        Ok(self.state(handle)?.serialized_size())
+    }
+
+    pub fn serialize(&self, handle: fmi2FMUstate, out: &mut [fmi2Byte]) -> Outcome {
+        let bytes = self.state(handle)?.to_bytes();
+        if out.len() < bytes.len() {
+            return Err(Failure::error(format!(
+                "size = {} bytes, but the state needs {} (fmi2SerializedFMUstateSize)",
+                out.len(),
+                bytes.len()
+            )));
+        }
+        for (o, b) in out.iter_mut().zip(&bytes) {
+            *o = *b as fmi2Byte;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    pub fn deserialize(&mut self, bytes: &[u8], handle: &mut fmi2FMUstate) -> Outcome {
+        let snapshot = Snapshot::from_bytes(bytes).map_err(Failure::error)?;
+        for (v, value) in VARIABLES.iter().zip(&snapshot.values) {
+            if value.kind().is_some() {
+                check_value(v, value)
+                    .map_err(|e| Failure::error(format!("the serialized state holds {e}")))?;
+            }
+        }
+        if handle.is_null() {
+            *handle = self.keep(snapshot);
+        } else {
+            let slot = self.states.get_mut(&(*handle as usize)).ok_or_else(|| {
+                Failure::error("*FMUstate is neither NULL nor a state of this instance")
+            })?;
+            **slot = snapshot;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+}
