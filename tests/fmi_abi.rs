@@ -768,7 +768,10 @@ fn a_solve_that_cannot_converge_is_discarded() {
     let f = Fmu::new();
     f.small_net();
     // A flat ellipse: its initial configuration (the mapped circle) is far from equilibrium.
-    assert_eq!(f.set_real(&[("opening.a", 1.2), ("opening.b", 0.3)]), fmi2OK);
+    assert_eq!(
+        f.set_real(&[("opening.a", 1.2), ("opening.b", 0.3)]),
+        fmi2OK
+    );
     // One Newton step per solve and no continuation: a large change cannot converge.
     assert_eq!(
         f.set_int(&[

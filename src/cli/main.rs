@@ -71,7 +71,9 @@ fn parse(args: &[String]) -> Result<Options, String> {
             }
             "--tol" => {
                 let v = value("--tol")?;
-                let t: f64 = v.parse().map_err(|_| format!("--tol: '{v}' is not a number"))?;
+                let t: f64 = v
+                    .parse()
+                    .map_err(|_| format!("--tol: '{v}' is not a number"))?;
                 if !(t.is_finite() && t > 0.0) {
                     return Err(format!("--tol must be finite and > 0, got {v}"));
                 }

@@ -91,7 +91,10 @@ pub fn table(scene: &Scene, name: &str, config: &SceneConfig) -> String {
     line("residual", format!("{:.3e} N", o.residual));
     line(
         "cod-end position",
-        format!("({:.9}, {:.3e}, {:.3e}) m", o.codend.x, o.codend.y, o.codend.z),
+        format!(
+            "({:.9}, {:.3e}, {:.3e}) m",
+            o.codend.x, o.codend.y, o.codend.z
+        ),
     );
     line(
         "force on opening",
@@ -149,7 +152,9 @@ fn paper_cg(scene: &Scene, cap: usize) -> (usize, f64, f64, f64, String) {
     let cone = codend.cone(CONE_STRETCH);
     let mut energy = TotalEnergy::new(net, scene.law().clone(), SlackStiffness::default());
     energy.set_reference(&cone);
-    let radial: Vec<_> = (0..net.nodes.len()).map(|i| codend.radial_direction(i)).collect();
+    let radial: Vec<_> = (0..net.nodes.len())
+        .map(|i| codend.radial_direction(i))
+        .collect();
     let mut loads = vec![Vector3::zeros(); net.nodes.len()];
     LoadModel::paper().nodal_loads(net, &radial, scene.inputs().flow, &mut loads);
     energy.set_loads(&loads);
@@ -179,7 +184,14 @@ fn paper_cg(scene: &Scene, cap: usize) -> (usize, f64, f64, f64, String) {
 pub fn paper_comparison(dir: &Path, paper_cg_cap: Option<usize>) -> Result<(), String> {
     println!(
         "{:<18} {:>6} {:>10} {:>8} {:>12} {:>13} {:>13} {:>10}",
-        "scene", "iters", "residual", "time s", "cod-end x m", "max stretch", "paper", "paper CG it"
+        "scene",
+        "iters",
+        "residual",
+        "time s",
+        "cod-end x m",
+        "max stretch",
+        "paper",
+        "paper CG it"
     );
     for (name, paper, paper_iterations) in PAPER_MAX_STRETCH {
         let config = SceneConfig::builtin(name).expect("built-in scene");

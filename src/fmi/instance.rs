@@ -545,7 +545,6 @@ impl Instance {
             _ => Err(self.unavailable_status(kind, "Boolean")),
         }
     }
-
 }
 
 impl Instance {

@@ -73,7 +73,11 @@ impl AxisymmetricCodend {
         let n = problem.dim();
         problem.col_ptr.push(0);
         for j in 0..n {
-            let last = if j + 1 == n { j } else { (2 * (j / 2) + 3).min(n - 1) };
+            let last = if j + 1 == n {
+                j
+            } else {
+                (2 * (j / 2) + 3).min(n - 1)
+            };
             problem.row_idx.extend(j..=last);
             problem.col_ptr.push(problem.row_idx.len());
         }
@@ -285,7 +289,11 @@ mod tests {
             zm[i] -= h;
             let fd = (p.value(&zp) - p.value(&zm)) / (2.0 * h);
             // central difference error O(h² f''') + rounding ε|f|/h ≈ 1e-8 relative
-            assert!((fd - g[i]).abs() < 1e-5 * (1.0 + g[i].abs()), "{i}: {fd} vs {}", g[i]);
+            assert!(
+                (fd - g[i]).abs() < 1e-5 * (1.0 + g[i].abs()),
+                "{i}: {fd} vs {}",
+                g[i]
+            );
         }
         let (cp, ri) = p.pattern();
         let mut vals = vec![0.0; ri.len()];

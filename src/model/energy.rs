@@ -133,7 +133,9 @@ impl TotalEnergy {
                 // FIXED is the largest index, so a fixed end is always `hi`.
                 let (lo, hi) = (fa.min(fb), fa.max(fb));
                 let neighbour = if lo != FIXED && hi != FIXED && lo != hi {
-                    higher[lo].binary_search(&hi).expect("pattern holds every twine")
+                    higher[lo]
+                        .binary_search(&hi)
+                        .expect("pattern holds every twine")
                 } else {
                     0
                 };

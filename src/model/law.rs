@@ -181,8 +181,14 @@ mod tests {
             let d1 = (law.energy(t + h) - law.energy(t - h)) / (2.0 * h);
             let d2 = (law.tension(t + h) - law.tension(t - h)) / (2.0 * h);
             // central differences: error O(h²·W''') plus rounding ε·W/h
-            assert!((d1 - law.tension(t)).abs() < 1e-6 * law.tension(t).max(1.0), "{t}");
-            assert!((d2 - law.stiffness(t)).abs() < 1e-5 * law.stiffness(t), "{t}");
+            assert!(
+                (d1 - law.tension(t)).abs() < 1e-6 * law.tension(t).max(1.0),
+                "{t}"
+            );
+            assert!(
+                (d2 - law.stiffness(t)).abs() < 1e-5 * law.stiffness(t),
+                "{t}"
+            );
         }
         assert_eq!(law.energy(0.9), 0.0);
         assert_eq!(law.tension(1.0), 0.0);
@@ -191,11 +197,23 @@ mod tests {
     #[test]
     fn paper_law_is_valid_and_softening_law_is_not() {
         assert!(TwineLaw::paper().validate().is_ok());
-        assert!(TwineLaw { k: vec![100.0, -10_000.0] }.validate().is_err());
+        assert!(TwineLaw {
+            k: vec![100.0, -10_000.0]
+        }
+        .validate()
+        .is_err());
         assert!(TwineLaw { k: vec![f64::NAN] }.validate().is_err());
         // convex near t = 1 but softening at large strain (W'' < 0 for s between ~3.1 and ~74)
-        assert!(TwineLaw { k: vec![2777.0, 0.0, -100.0, 1.0] }.validate().is_err());
-        assert!(TwineLaw { k: vec![2777.0, 5.0] }.validate().is_ok());
+        assert!(TwineLaw {
+            k: vec![2777.0, 0.0, -100.0, 1.0]
+        }
+        .validate()
+        .is_err());
+        assert!(TwineLaw {
+            k: vec![2777.0, 5.0]
+        }
+        .validate()
+        .is_ok());
         assert!(TwineLaw { k: vec![] }.validate().is_err());
     }
 }

@@ -79,7 +79,10 @@ impl LoadModel {
                 lift_per_knot,
                 reference_speed,
             } => (
-                vec![("drag per knot", drag_per_knot), ("lift per knot", lift_per_knot)],
+                vec![
+                    ("drag per knot", drag_per_knot),
+                    ("lift per knot", lift_per_knot),
+                ],
                 reference_speed,
             ),
             LoadModel::TwineDrag {

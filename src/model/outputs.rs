@@ -82,11 +82,11 @@ impl Summary {
             .filter(|(_, &fixed)| !fixed)
             .map(|((x, f), _)| f.dot(x))
             .sum();
-        let length = positions.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
-        let max_radius = positions
+        let length = positions
             .iter()
-            .map(|p| p.y.hypot(p.z))
-            .fold(0.0, f64::max);
+            .map(|p| p.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let max_radius = positions.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
         Summary {
             energy: forces.elastic_energy - work,
             forces,

@@ -262,7 +262,8 @@ fn check_reach(opening: &Opening, spec: &CodendSpec, fixed: &[bool]) -> Result<(
     for (k, &c1) in cols.iter().enumerate() {
         let c2 = cols[(k + 1) % cols.len()];
         let dc = if c2 > c1 { c2 - c1 } else { c2 + n - c1 };
-        let gap = (opening.point(c2 as f64 / n as f64) - opening.point(c1 as f64 / n as f64)).norm();
+        let gap =
+            (opening.point(c2 as f64 / n as f64) - opening.point(c1 as f64 / n as f64)).norm();
         let reach = 2.0 * dc as f64 * spec.mesh_side;
         if gap > reach {
             return Err(NetError::Unreachable {
@@ -285,22 +286,13 @@ mod tests {
         assert_eq!(c.net.nodes.len(), 10_401);
         assert_eq!(c.net.twines.len(), 20_800);
         assert_eq!(c.net.free_count(), 10_301);
-        let at_codend = c
-            .net
-            .twines
-            .iter()
-            .filter(|t| t.b == c.codend_node)
-            .count();
+        let at_codend = c.net.twines.iter().filter(|t| t.b == c.codend_node).count();
         assert_eq!(at_codend, 200);
     }
 
     #[test]
     fn four_knots_fix_only_four() {
-        let c = Codend::new(
-            CodendSpec::paper(),
-            Opening::FourKnots { a: 0.8, b: 0.8 },
-        )
-        .unwrap();
+        let c = Codend::new(CodendSpec::paper(), Opening::FourKnots { a: 0.8, b: 0.8 }).unwrap();
         assert_eq!(c.net.nodes.len() - c.net.free_count(), 4);
         assert!(c.net.fixed[0] && c.net.fixed[25] && c.net.fixed[50] && c.net.fixed[75]);
     }
@@ -308,8 +300,15 @@ mod tests {
     #[test]
     fn unreachable_opening_is_refused() {
         let too_big = CodendSpec::paper().max_radius() * 1.01;
-        let e = Codend::new(CodendSpec::paper(), Opening::paper_circle().with_size(too_big, too_big));
+        let e = Codend::new(
+            CodendSpec::paper(),
+            Opening::paper_circle().with_size(too_big, too_big),
+        );
         assert!(matches!(e, Err(NetError::Unreachable { .. })), "{e:?}");
-        assert!(Codend::new(CodendSpec::paper(), Opening::paper_circle().with_size(1.5, 1.5)).is_ok());
+        assert!(Codend::new(
+            CodendSpec::paper(),
+            Opening::paper_circle().with_size(1.5, 1.5)
+        )
+        .is_ok());
     }
 }

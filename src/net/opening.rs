@@ -28,9 +28,9 @@ impl Opening {
     /// Semi-axes or half-sides (a, b), m.
     pub fn size(&self) -> (f64, f64) {
         match *self {
-            Opening::Ellipse { a, b } | Opening::Rectangle { a, b } | Opening::FourKnots { a, b } => {
-                (a, b)
-            }
+            Opening::Ellipse { a, b }
+            | Opening::Rectangle { a, b }
+            | Opening::FourKnots { a, b } => (a, b),
         }
     }
 

@@ -71,7 +71,10 @@ fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
                 * mesh_side
                 * speed
                 * speed;
-            (2.0 * per_twine, lift_per_knot * (speed / reference_speed).powi(2))
+            (
+                2.0 * per_twine,
+                lift_per_knot * (speed / reference_speed).powi(2),
+            )
         }
     }
 }
@@ -144,7 +147,11 @@ fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
     let sector_radius = |r: usize| if r == 0 { radius } else { z[2 * (r - 1) + 1] };
     let mut nodes = Vec::with_capacity(rows * n + 1);
     for r in 0..rows {
-        let weight = if circular { 0.0 } else { (-sector_x(r) / radius).exp() };
+        let weight = if circular {
+            0.0
+        } else {
+            (-sector_x(r) / radius).exp()
+        };
         for c in 0..n {
             let u = codend.angle[r * n + c];
             let round = Vector3::new(0.0, (2.0 * PI * u).cos(), (2.0 * PI * u).sin());
@@ -162,7 +169,11 @@ fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
     // row would be longer than the sector's twine of that row.
     let mut previous_x = 0.0;
     for r in 1..=rows {
-        let sector_dx = if r < rows { sector_x(r) } else { z[z.len() - 1] } - sector_x(r - 1);
+        let sector_dx = if r < rows {
+            sector_x(r)
+        } else {
+            z[z.len() - 1]
+        } - sector_x(r - 1);
         let sector_lateral2 = if r < rows {
             let (ra, rb) = (sector_radius(r - 1), sector_radius(r));
             ra * ra + rb * rb - 2.0 * ra * rb * (PI / n as f64).cos()
@@ -171,7 +182,11 @@ fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
         };
         let longest2 = sector_dx * sector_dx + sector_lateral2;
         let mut dx = sector_dx;
-        let range = if r < rows { r * n..(r + 1) * n } else { rows * n..rows * n + 1 };
+        let range = if r < rows {
+            r * n..(r + 1) * n
+        } else {
+            rows * n..rows * n + 1
+        };
         for i in range.clone() {
             for t in codend.net.twines.iter().filter(|t| t.b == i) {
                 let (a, b) = (nodes[t.a], nodes[i]);

@@ -17,8 +17,8 @@ pub use state::{SceneState, StateError};
 use crate::model::{LawError, LoadModel, SlackStiffness, Summary, TotalEnergy, TwineLaw};
 use crate::net::{Codend, Net, NetError, Opening};
 use crate::solver::{
-    ConjugateGradient, ConjugateGradientParams, Newton, NewtonParams, Objective, Progress,
-    Report, SparseHessian, Termination,
+    ConjugateGradient, ConjugateGradientParams, Newton, NewtonParams, Objective, Progress, Report,
+    SparseHessian, Termination,
 };
 use geometry::NetGeometry;
 use nalgebra::Vector3;
@@ -296,7 +296,10 @@ impl Scene {
 
     /// Outputs of the last equilibrium.
     pub fn outputs(&self) -> &Outputs {
-        self.state.outputs.as_ref().expect("outputs exist from construction on")
+        self.state
+            .outputs
+            .as_ref()
+            .expect("outputs exist from construction on")
     }
 
     /// Report of the last solve (zero iterations when the last update was skipped).
@@ -327,7 +330,11 @@ impl Scene {
                 expected: self.state.positions.len(),
             });
         }
-        if let Some(i) = state.positions.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        if let Some(i) = state
+            .positions
+            .iter()
+            .position(|p| !p.iter().all(|v| v.is_finite()))
+        {
             return Err(StateError::Corrupt(format!(
                 "node {i} position {:?} is not finite",
                 state.positions[i]
@@ -337,7 +344,8 @@ impl Scene {
             .inputs
             .validate()
             .map_err(|e| StateError::Corrupt(e.to_string()))?;
-        self.geometry.set_opening_size(state.inputs.opening_a, state.inputs.opening_b)?;
+        self.geometry
+            .set_opening_size(state.inputs.opening_a, state.inputs.opening_b)?;
         self.state = state.clone();
         Ok(())
     }
@@ -385,7 +393,8 @@ impl Scene {
     pub fn solve_cold(&mut self) -> Result<SolveReport, SceneError> {
         let inputs = self.state.inputs;
         let saved = self.state.clone();
-        self.geometry.set_opening_size(inputs.opening_a, inputs.opening_b)?;
+        self.geometry
+            .set_opening_size(inputs.opening_a, inputs.opening_b)?;
         self.state.positions =
             self.geometry
                 .initial_positions(self.energy.law(), &self.loads, inputs.flow);
@@ -473,7 +482,8 @@ impl Scene {
         progress: &mut dyn FnMut(Progress),
     ) -> Result<(), SceneError> {
         let from = self.state.inputs;
-        self.geometry.set_opening_size(target.opening_a, target.opening_b)?;
+        self.geometry
+            .set_opening_size(target.opening_a, target.opening_b)?;
         self.geometry.warm_start(
             &self.state.positions,
             (from.opening_a, from.opening_b),
@@ -497,7 +507,8 @@ impl Scene {
         total.factorisations += report.evaluations.factorisations;
         total.gradients += report.evaluations.gradients;
         if !report.termination.converged() {
-            self.geometry.set_opening_size(from.opening_a, from.opening_b)?;
+            self.geometry
+                .set_opening_size(from.opening_a, from.opening_b)?;
             return Err(SceneError::NotConverged(*total));
         }
         let mut positions = std::mem::take(&mut self.candidate);
@@ -545,8 +556,12 @@ impl Scene {
     /// Outputs of `positions` at `inputs` (recomputes the loads for the summary).
     fn outputs_for(&mut self, positions: &[Vector3<f64>], inputs: &Inputs) -> Outputs {
         let net = self.geometry.net();
-        self.loads
-            .nodal_loads(net, self.geometry.radial(), inputs.flow, &mut self.node_loads);
+        self.loads.nodal_loads(
+            net,
+            self.geometry.radial(),
+            inputs.flow,
+            &mut self.node_loads,
+        );
         let summary = Summary::compute(net, self.energy.law(), positions, &self.node_loads);
         let residual = nodal_residual(net, self.energy.law(), positions, &self.node_loads);
         let applied_load = self

@@ -64,7 +64,10 @@ impl SceneState {
         for v in [i.flow.x, i.flow.y, i.flow.z, i.opening_a, i.opening_b] {
             put(v);
         }
-        let o = self.outputs.as_ref().expect("a scene state always has outputs");
+        let o = self
+            .outputs
+            .as_ref()
+            .expect("a scene state always has outputs");
         for v in output_values(o) {
             put(v);
         }

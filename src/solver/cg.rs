@@ -83,7 +83,11 @@ impl ConjugateGradient {
         params: &ConjugateGradientParams,
         mut progress: impl FnMut(Progress),
     ) -> Report {
-        assert_eq!(x.len(), self.grad.len(), "CG workspace built for another size");
+        assert_eq!(
+            x.len(),
+            self.grad.len(),
+            "CG workspace built for another size"
+        );
         let mut counts = Evaluations::default();
         let mut value = problem.value_gradient(x, &mut self.grad);
         counts.values += 1;
@@ -112,7 +116,13 @@ impl ConjugateGradient {
                 return report(Termination::Converged, iterations, residual, value, counts);
             }
             if iterations >= params.max_iterations {
-                return report(Termination::MaxIterations, iterations, residual, value, counts);
+                return report(
+                    Termination::MaxIterations,
+                    iterations,
+                    residual,
+                    value,
+                    counts,
+                );
             }
             iterations += 1;
             let mut slope = dot(&self.grad, &self.direction);
@@ -178,7 +188,9 @@ impl ConjugateGradient {
                 step: accepted.step,
             });
             if let Some(rule) = params.paper_rule {
-                let absolute = (value + problem.value_offset()).abs().max(f64::MIN_POSITIVE);
+                let absolute = (value + problem.value_offset())
+                    .abs()
+                    .max(f64::MIN_POSITIVE);
                 changes.push_back((old_value - value).abs() / absolute);
                 if changes.len() > rule.window {
                     changes.pop_front();
@@ -228,7 +240,12 @@ mod tests {
         // Strongly convex (Hessian ≥ 3 c x² + chain, min eigenvalue ≳ 0.1 at the minimiser):
         // |x − x*| ≤ |g| / λ_min ≲ 1e-8 per component.
         for i in 0..n {
-            assert!((x_cg[i] - x_n[i]).abs() < 1e-7, "{i}: {} vs {}", x_cg[i], x_n[i]);
+            assert!(
+                (x_cg[i] - x_n[i]).abs() < 1e-7,
+                "{i}: {} vs {}",
+                x_cg[i],
+                x_n[i]
+            );
         }
     }
 }

@@ -8,8 +8,8 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholeskyRaw, SymbolicCholesky,
-    SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -208,7 +208,11 @@ fn block_ordering(
     for bj in 0..nb {
         let start = brow_idx.len();
         for j in bj * block..(bj + 1) * block {
-            brow_idx.extend(row_idx[col_ptr[j]..col_ptr[j + 1]].iter().map(|&i| i / block));
+            brow_idx.extend(
+                row_idx[col_ptr[j]..col_ptr[j + 1]]
+                    .iter()
+                    .map(|&i| i / block),
+            );
         }
         brow_idx[start..].sort_unstable();
         let mut w = start;
@@ -223,7 +227,10 @@ fn block_ordering(
     }
     let graph = SymbolicSparseColMatRef::new_checked(nb, nb, &bcol_ptr, None, &brow_idx);
     let (mut bfwd, mut binv) = (vec![0usize; nb], vec![0usize; nb]);
-    let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(nb, brow_idx.len()));
+    let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(
+        nb,
+        brow_idx.len(),
+    ));
     amd::order_maybe_unsorted(
         &mut bfwd,
         &mut binv,
@@ -267,7 +274,9 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let mut b: Vec<f64> = (0..n)
             .map(|i| {
-                4.0 * x[i] - if i > 0 { x[i - 1] } else { 0.0 } - if i + 1 < n { x[i + 1] } else { 0.0 }
+                4.0 * x[i]
+                    - if i > 0 { x[i - 1] } else { 0.0 }
+                    - if i + 1 < n { x[i + 1] } else { 0.0 }
             })
             .collect();
         chol.solve_in_place(&mut b);
@@ -276,6 +285,9 @@ mod tests {
             assert!((b[i] - x[i]).abs() < 1e-13, "{i}");
         }
         values[0] = -1.0;
-        assert_eq!(chol.factorise(&values), Err(CholeskyError::NotPositiveDefinite));
+        assert_eq!(
+            chol.factorise(&values),
+            Err(CholeskyError::NotPositiveDefinite)
+        );
     }
 }

@@ -110,7 +110,11 @@ impl Newton {
         params: &NewtonParams,
         mut progress: impl FnMut(Progress),
     ) -> Report {
-        assert_eq!(x.len(), self.dim(), "Newton workspace built for another size");
+        assert_eq!(
+            x.len(),
+            self.dim(),
+            "Newton workspace built for another size"
+        );
         let mut counts = Evaluations::default();
         let mut value = problem.value_gradient(x, &mut self.grad);
         counts.values += 1;
@@ -138,7 +142,13 @@ impl Newton {
                 return report(Termination::Converged, iterations, residual, value, counts);
             }
             if iterations >= params.max_iterations {
-                return report(Termination::MaxIterations, iterations, residual, value, counts);
+                return report(
+                    Termination::MaxIterations,
+                    iterations,
+                    residual,
+                    value,
+                    counts,
+                );
             }
             iterations += 1;
 
@@ -331,7 +341,9 @@ mod tests {
         };
         let mut p = Chain::new(n, 50.0);
         let mut x_pure = vec![0.0; n];
-        let pure = Newton::new(&p).unwrap().minimise(&mut p, &mut x_pure, &tight, |_| {});
+        let pure = Newton::new(&p)
+            .unwrap()
+            .minimise(&mut p, &mut x_pure, &tight, |_| {});
         let lagged_params = NewtonParams {
             reuse_factorisation: true,
             ..tight
