@@ -48,9 +48,11 @@ impl CodendSpec {
         2 * self.meshes_along
     }
 
-    /// Largest opening radius the net can reach with unstretched twines, `N l0 / π`, m.
+    /// Largest circular opening radius the net can reach with unstretched twines, m: the
+    /// radius at which neighbouring opening knots are `2 l0` apart, `l0 / sin(π/N)` (≈ N l0/π,
+    /// 0.6 % more at N = 16); [`Codend::new`] refuses larger openings.
     pub fn max_radius(&self) -> f64 {
-        self.meshes_around as f64 * self.mesh_side / PI
+        self.mesh_side / (PI / self.meshes_around as f64).sin()
     }
 
     fn validate(&self) -> Result<(), NetError> {

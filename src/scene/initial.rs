@@ -79,20 +79,16 @@ fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
     }
 }
 
-/// Radius of the sector problem, m: the circle's own radius (where the sector solution is
-/// exact), else the radius of the circle with the perimeter of the opening polygon through the
-/// row-0 knots (the net's circumference at the opening decides how open its meshes are).
+/// Radius of the sector problem, m: the radius of the circle whose inscribed N-gon has the
+/// perimeter of the opening polygon through the row-0 knots, `P / (2N sin(π/N))` (the net's
+/// circumference at the opening decides how open its meshes are). Exact for a circle.
 fn equivalent_radius(codend: &Codend) -> f64 {
-    if let Opening::Ellipse { a, b } = codend.opening {
-        if a == b {
-            return a;
-        }
-    }
     let points = codend.opening_positions();
+    let n = points.len() as f64;
     let perimeter: f64 = (0..points.len())
         .map(|c| (points[(c + 1) % points.len()] - points[c]).norm())
         .sum();
-    perimeter / (2.0 * PI)
+    perimeter / (2.0 * n * (PI / n).sin())
 }
 
 /// The initial configuration for `codend` under `loads` at flow speed `speed` (m/s); the
