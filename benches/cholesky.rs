@@ -2,12 +2,14 @@
 //! numeric factorisation and solve, for faer's supernodal and simplicial factorisations with
 //! the scalar AMD ordering and with AMD on the 3×3 node blocks. Medians of repeated runs.
 //!
-//! `cargo bench --bench cholesky` (env `CODEND_BENCH_REPEATS`, default 9).
+//! `cargo bench --bench cholesky` (env `CODEND_BENCH_REPEATS`, default 9, or 3 with
+//! `CODEND_BENCH_QUICK=1`). Prints a Markdown section and writes it to `target/bench/cholesky.md`.
 
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
 use codend::scene::{Scene, SceneConfig};
 use codend::solver::SparseCholesky;
 use nalgebra::Vector3;
+use std::fmt::Write as _;
 use std::time::Instant;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -16,10 +18,13 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
+    let quick = std::env::var("CODEND_BENCH_QUICK").is_ok_and(|v| !v.is_empty() && v != "0");
     let repeats: usize = std::env::var("CODEND_BENCH_REPEATS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(9);
+        .unwrap_or(if quick { 3 } else { 9 })
+        .max(1);
+    let mut md = String::new();
     let config = SceneConfig::builtin("paper-circle").expect("built-in");
     let scene = Scene::new(&config, None).expect("paper net solves");
     let codend = scene.codend().expect("cod-end");
@@ -39,15 +44,25 @@ fn main() {
     energy.value_gradient(&z, &mut rhs0);
     rhs0.iter_mut().for_each(|v| *v = 1.0 + *v);
 
-    println!(
+    writeln!(
+        md,
         "## Sparse Cholesky on the paper net's Hessian ({} unknowns, {} stored lower entries)\n\n\
-         Command: `cargo bench --bench cholesky`; medians of {repeats} runs, sequential.\n",
+         Command: `{}cargo bench --bench cholesky`; medians of {repeats} runs, sequential.\n",
         pattern.dim,
-        pattern.row_idx.len()
-    );
-    println!("| variant | symbolic ms | numeric ms | solve ms | factor entries | supernodal |");
-    println!("|---|---|---|---|---|---|");
-    for (name, block) in [("faer, AMD on unknowns", 1), ("faer, AMD on node blocks", 3)] {
+        pattern.row_idx.len(),
+        if quick { "CODEND_BENCH_QUICK=1 " } else { "" },
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| variant | symbolic ms | numeric ms | solve ms | factor entries | supernodal |"
+    )
+    .unwrap();
+    writeln!(md, "|---|---|---|---|---|---|").unwrap();
+    for (name, block) in [
+        ("faer, AMD on unknowns", 1),
+        ("faer, AMD on node blocks", 3),
+    ] {
         let mut symbolic = Vec::new();
         let mut numeric = Vec::new();
         let mut solve = Vec::new();
@@ -59,7 +74,8 @@ fn main() {
                     .expect("pattern");
             symbolic.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();
-            chol.factorise(&values).expect("positive definite at equilibrium");
+            chol.factorise(&values)
+                .expect("positive definite at equilibrium");
             numeric.push(t.elapsed().as_secs_f64() * 1e3);
             let mut rhs = rhs0.clone();
             let t = Instant::now();
@@ -68,13 +84,19 @@ fn main() {
             last = Some(chol);
         }
         let chol = last.expect("ran");
-        println!(
+        writeln!(
+            md,
             "| {name} | {:.1} | {:.1} | {:.2} | {} | {} |",
             median(symbolic),
             median(numeric),
             median(solve),
             chol.factor_entries(),
             chol.is_supernodal()
-        );
+        )
+        .unwrap();
     }
+    print!("{md}");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
+    std::fs::create_dir_all(&dir).expect("target/bench");
+    std::fs::write(dir.join("cholesky.md"), &md).expect("write");
 }

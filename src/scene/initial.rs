@@ -163,6 +163,11 @@ fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
     }
     // Axial positions row by row: the sector's spacing, shortened where a twine to the previous
     // row would be longer than the sector's twine of that row.
+    // Twines by their far end (the generator orders every twine from row r to row r + 1).
+    let mut incoming: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for (k, t) in codend.net.twines.iter().enumerate() {
+        incoming[t.b].push(k);
+    }
     let mut previous_x = 0.0;
     for r in 1..=rows {
         let sector_dx = if r < rows {
@@ -184,7 +189,7 @@ fn map_to_net(codend: &Codend, z: &[f64], radius: f64) -> Vec<Vector3<f64>> {
             rows * n..rows * n + 1
         };
         for i in range.clone() {
-            for t in codend.net.twines.iter().filter(|t| t.b == i) {
+            for t in incoming[i].iter().map(|&k| codend.net.twines[k]) {
                 let (a, b) = (nodes[t.a], nodes[i]);
                 let lateral2 = (b.y - a.y).powi(2) + (b.z - a.z).powi(2);
                 dx = dx.min((longest2 - lateral2).max(0.0).sqrt());
