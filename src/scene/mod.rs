@@ -107,6 +107,22 @@ pub struct SolveReport {
     pub gradients: usize,
 }
 
+impl SolveReport {
+    /// A report of no solver work: `converged` as given, zero counts.
+    fn without_work(termination: Termination, residual: f64, converged: bool) -> Self {
+        SolveReport {
+            termination,
+            iterations: 0,
+            residual,
+            converged,
+            seconds: 0.0,
+            substeps: 0,
+            factorisations: 0,
+            gradients: 0,
+        }
+    }
+}
+
 /// Why a scene could not be built or moved.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SceneError {
@@ -253,16 +269,11 @@ impl Scene {
             unknowns: Vec::new(),
             candidate: Vec::with_capacity(n),
             geometry,
-            last_report: SolveReport {
-                termination: Termination::MaxIterations,
-                iterations: 0,
-                residual: f64::INFINITY,
-                converged: false,
-                seconds: 0.0,
-                substeps: 0,
-                factorisations: 0,
-                gradients: 0,
-            },
+            last_report: SolveReport::without_work(
+                Termination::MaxIterations,
+                f64::INFINITY,
+                false,
+            ),
         };
         let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs);
         scene.state.outputs = Some(outputs);
@@ -374,16 +385,8 @@ impl Scene {
     ) -> Result<SolveReport, SceneError> {
         inputs.validate()?;
         if inputs == self.state.inputs && self.state.converged {
-            self.last_report = SolveReport {
-                termination: Termination::Converged,
-                iterations: 0,
-                residual: self.outputs().residual,
-                converged: true,
-                seconds: 0.0,
-                substeps: 0,
-                factorisations: 0,
-                gradients: 0,
-            };
+            self.last_report =
+                SolveReport::without_work(Termination::Converged, self.outputs().residual, true);
             return Ok(self.last_report);
         }
         self.equilibrate(inputs, progress)
@@ -429,16 +432,7 @@ impl Scene {
         progress: &mut dyn FnMut(Progress),
     ) -> Result<SolveReport, SceneError> {
         let start = Instant::now();
-        let mut total = SolveReport {
-            termination: Termination::Converged,
-            iterations: 0,
-            residual: f64::INFINITY,
-            converged: false,
-            seconds: 0.0,
-            substeps: 0,
-            factorisations: 0,
-            gradients: 0,
-        };
+        let mut total = SolveReport::without_work(Termination::Converged, f64::INFINITY, false);
         let result = self.reach(target, 0, &mut total, progress);
         total.seconds = start.elapsed().as_secs_f64();
         total.converged = result.is_ok();

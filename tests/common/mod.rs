@@ -12,47 +12,13 @@ use codend::net::{Codend, CodendSpec, Net, Opening};
 use codend::scene::{NetSource, SceneConfig};
 use codend::solver::{
     ConjugateGradient, ConjugateGradientParams, Newton, NewtonParams, Objective, Progress, Report,
-    SparseHessian,
 };
 use nalgebra::{DMatrix, Vector3};
 use std::path::PathBuf;
 
-/// The model's energy seen by the solvers. The residual is the largest nodal force (N), the
-/// stopping rule of the issue.
-pub struct EnergyProblem<'a>(pub &'a TotalEnergy);
-
-impl Objective for EnergyProblem<'_> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn value(&mut self, x: &[f64]) -> f64 {
-        self.0.value(x)
-    }
-    fn value_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
-        self.0.value_gradient(x, grad)
-    }
-    fn residual(&self, grad: &[f64]) -> f64 {
-        TotalEnergy::max_nodal_force(grad)
-    }
-    fn value_offset(&self) -> f64 {
-        self.0.value_offset()
-    }
-}
-
-impl SparseHessian for EnergyProblem<'_> {
-    fn hessian_pattern(&self) -> (&[usize], &[usize]) {
-        let p = self.0.pattern();
-        (&p.col_ptr, &p.row_idx)
-    }
-    fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.0.hessian_values(x, values)
-    }
-    /// Newton scales the slack-twine regularisation down when it makes steps too short; as in
-    /// the scene's own adapter, that is the energy's slack scale.
-    fn set_regularisation(&mut self, scale: f64) {
-        self.0.set_slack_scale(scale)
-    }
-}
+/// The model's energy seen by the solvers: the scene's adapter (residual = largest nodal
+/// force, N; Newton's regularisation scale = the energy's slack scale).
+pub use codend::scene::EnergyObjective as EnergyProblem;
 
 /// Gradient of the energy at `z`, N.
 pub fn gradient(energy: &TotalEnergy, z: &[f64]) -> Vec<f64> {
