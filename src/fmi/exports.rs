@@ -1,7 +1,9 @@
 //! The 34 functions of FMI 2.0 (common and co-simulation), exported unprefixed from the
 //! shared library. Each is a one-line delegation through [`call`] (handle, state machine,
 //! panic boundary, failure logging) to [`Instance`]; arguments are turned into safe
-//! references by [`ptr`] inside the boundary.
+//! references by [`ptr`] inside the boundary. No panic crosses the C ABI: [`call`] and
+//! [`catch`] run the body under `std::panic::catch_unwind` (in `boundary.rs`) and turn a panic
+//! into fmi2Error plus a logged message.
 //!
 //! # Safety
 //! The master must pass what `fmi2FunctionTypes.h` describes: valid pointers with the given

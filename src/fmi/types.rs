@@ -4,6 +4,10 @@
 //!
 //! Enums that arrive *from* the master (`fmi2Type`, `fmi2StatusKind`) are plain `c_int`s: a
 //! Rust enum holding a value the master made up would be undefined behaviour.
+//!
+//! The `extern "C" fn` types here are the master's callbacks (logger, memory, step
+//! finished); our exports call the logger only from inside the boundary's
+//! `std::panic::catch_unwind` (`boundary.rs`).
 #![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
