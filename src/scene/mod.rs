@@ -17,8 +17,8 @@ pub use state::{SceneState, StateError};
 use crate::model::{LawError, LoadModel, SlackStiffness, Summary, TotalEnergy, TwineLaw};
 use crate::net::{Codend, Net, NetError, Opening};
 use crate::solver::{
-    ConjugateGradient, ConjugateGradientParams, Newton, NewtonParams, Objective, Progress, Report,
-    SparseHessian, Termination,
+    ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
+    Progress, Report, SparseHessian, Termination,
 };
 use geometry::NetGeometry;
 use nalgebra::Vector3;
@@ -521,6 +521,24 @@ impl Scene {
         Ok(match s.method {
             Method::Newton => {
                 if self.newton.is_none() {
+                    // The symbolic analysis (~20 ms on the paper net) is wasted on a start that
+                    // already meets the tolerance (the circle's sector guess): check first.
+                    let mut grad = vec![0.0; objective.dim()];
+                    let value = objective.value_gradient(&self.unknowns, &mut grad);
+                    let residual = objective.residual(&grad);
+                    if value.is_finite() && residual <= s.tolerance {
+                        return Ok(Report {
+                            termination: Termination::Converged,
+                            iterations: 0,
+                            residual,
+                            value,
+                            evaluations: Evaluations {
+                                values: 1,
+                                gradients: 1,
+                                ..Default::default()
+                            },
+                        });
+                    }
                     self.newton = Some(Newton::new(&objective).map_err(|e| {
                         SceneError::Config(format!("Hessian analysis failed: {e}"))
                     })?);
