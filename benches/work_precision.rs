@@ -964,6 +964,7 @@ fn scene_section(md: &mut String, headline: &mut Vec<String>, name: &str, mode: 
                 flow: target.flow,
                 opening_a: target.size.0,
                 opening_b: target.size.1,
+                ..scene.inputs()
             })
         });
         scene_check.push(match library {

@@ -85,8 +85,8 @@
       description="Opening shape: 1 ellipse with semi-axes (opening.a along y, opening.b along z); 2 rectangle with half-sides (opening.a, opening.b); 3 only four knots attached, at the ellipse points u = 0, 1/4, 1/2, 3/4. An Integer, not an Enumeration: some masters ignore FMI 2 enumerations.">
       <Integer start="1" min="1" max="3"/></ScalarVariable>
     <!-- 9 --><ScalarVariable name="loads.model" valueReference="9" causality="parameter" variability="fixed" initial="exact"
-      description="Flow loads: 1 the paper's dead loads per knot (loads.dragPerKnot along the flow, loads.liftPerKnot radial, both scaled by (|U|/loads.referenceSpeed)^2); 2 the per-twine drag formula (3.2) F = 1/2 f rho Cd d l0 |U| U, half to each end knot, plus the same radial lift.">
-      <Integer start="1" min="1" max="2"/></ScalarVariable>
+      description="Flow loads: 1 the paper's dead loads per knot (loads.dragPerKnot along the flow, loads.liftPerKnot radial, both scaled by (|U|/loads.referenceSpeed)^2); 2 the per-twine drag formula (3.2) F = 1/2 f rho Cd d l0 |U| U, half to each end knot, plus the same radial lift; 3 Morison drag on every twine from its current length L and direction e: F = 1/2 rho d L (Cn |Un| Un + Ct |Ut| Ut), Ut = (U.e)e, Un = U - Ut, half to each end knot, no lift (loads that follow the net: the equilibrium is solved by iterating on the loads, see solver.loadUpdates).">
+      <Integer start="1" min="1" max="3"/></ScalarVariable>
     <!-- 10 --><ScalarVariable name="loads.dragPerKnot" valueReference="10" causality="parameter" variability="fixed" initial="exact"
       description="Loads model 1: drag on every free knot at the reference speed, along the flow; finite and >= 0.">
       <Real start="0.03" unit="N" min="0"/></ScalarVariable>
@@ -97,10 +97,10 @@
       description="Speed at which loads.dragPerKnot and loads.liftPerKnot hold; finite and > 0.">
       <Real start="1" unit="m/s" min="0"/></ScalarVariable>
     <!-- 13 --><ScalarVariable name="twine.diameter" valueReference="13" causality="parameter" variability="fixed" initial="exact"
-      description="Loads model 2: twine diameter d; finite and >= 0.">
+      description="Loads models 2 and 3: twine diameter d; finite and >= 0.">
       <Real start="0.004" unit="m" min="0"/></ScalarVariable>
     <!-- 14 --><ScalarVariable name="water.density" valueReference="14" causality="parameter" variability="fixed" initial="exact"
-      description="Loads model 2: water density rho; finite and >= 0.">
+      description="Loads models 2 and 3 and the catch pressure: water density rho; finite and >= 0.">
       <Real start="1025" unit="kg/m3" min="0"/></ScalarVariable>
     <!-- 15 --><ScalarVariable name="loads.frictionCoefficient" valueReference="15" causality="parameter" variability="fixed" initial="exact"
       description="Loads model 2: twine friction coefficient f; finite and >= 0.">
@@ -121,108 +121,106 @@
       description="Continuation: a step whose solve fails is retried by halving the input change, up to this many times in a row, before it returns fmi2Discard.">
       <Integer start="5" min="0" max="30"/></ScalarVariable>
 
-    <!-- 21 --><ScalarVariable name="flow.x" valueReference="100" causality="input" variability="continuous"
+    <!-- 21 --><ScalarVariable name="loads.normalCoefficient" valueReference="21" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 3 (Morison): drag coefficient Cn of the flow normal to a twine; finite and >= 0.">
+      <Real start="1.2" unit="1" min="0"/></ScalarVariable>
+    <!-- 22 --><ScalarVariable name="loads.tangentialCoefficient" valueReference="22" causality="parameter" variability="fixed" initial="exact"
+      description="Loads model 3 (Morison): drag coefficient Ct of the flow along a twine; finite and >= 0.">
+      <Real start="0.1" unit="1" min="0"/></ScalarVariable>
+    <!-- 23 --><ScalarVariable name="catch.pressureCoefficient" valueReference="23" causality="parameter" variability="fixed" initial="exact"
+      description="Catch pressure p = 1/2 water.density catch.pressureCoefficient |U|^2, acting outwards on the netting behind the catch front (see catch.blockedMeshes); finite and >= 0.">
+      <Real start="1.4" unit="1" min="0"/></ScalarVariable>
+    <!-- 24 --><ScalarVariable name="solver.maxLoadUpdates" valueReference="24" causality="parameter" variability="fixed" initial="exact"
+      description="Loads that follow the net (loads.model 3, a catch): most re-evaluations of the loads per solve; a solve whose residual stops falling or hits this is retried by continuation, then returns fmi2Discard.">
+      <Integer start="500" min="1"/></ScalarVariable>
+
+    <!-- 25 --><ScalarVariable name="flow.x" valueReference="100" causality="input" variability="continuous"
       description="Water velocity relative to the opening frame, x (along the net axis).">
       <Real start="1" unit="m/s"/></ScalarVariable>
-    <!-- 22 --><ScalarVariable name="flow.y" valueReference="101" causality="input" variability="continuous"
+    <!-- 26 --><ScalarVariable name="flow.y" valueReference="101" causality="input" variability="continuous"
       description="Water velocity relative to the opening frame, y.">
       <Real start="0" unit="m/s"/></ScalarVariable>
-    <!-- 23 --><ScalarVariable name="flow.z" valueReference="102" causality="input" variability="continuous"
+    <!-- 27 --><ScalarVariable name="flow.z" valueReference="102" causality="input" variability="continuous"
       description="Water velocity relative to the opening frame, z.">
       <Real start="0" unit="m/s"/></ScalarVariable>
-    <!-- 24 --><ScalarVariable name="opening.a" valueReference="103" causality="input" variability="continuous"
+    <!-- 28 --><ScalarVariable name="opening.a" valueReference="103" causality="input" variability="continuous"
       description="Opening semi-axis along y (ellipse, four knots) or half-side along y (rectangle); finite and > 0. An opening the net cannot reach makes the step return fmi2Discard.">
       <Real start="0.8" unit="m" min="0"/></ScalarVariable>
-    <!-- 25 --><ScalarVariable name="opening.b" valueReference="104" causality="input" variability="continuous"
+    <!-- 29 --><ScalarVariable name="opening.b" valueReference="104" causality="input" variability="continuous"
       description="Opening semi-axis along z (ellipse, four knots) or half-side along z (rectangle); finite and > 0.">
       <Real start="0.8" unit="m" min="0"/></ScalarVariable>
+    <!-- 30 --><ScalarVariable name="catch.blockedMeshes" valueReference="105" causality="input" variability="continuous"
+      description="Catch: mesh rows blocked, counted from the cod-end (0 = no catch; at most net.meshesAlong; fractional values blend linearly between whole rows). The catch front is knot row 2(M - n); the catch pressure acts on all netting between it and the cod-end node, and drag.x includes it. Needs a generated net (net.file empty).">
+      <Real start="0" unit="1" min="0"/></ScalarVariable>
 
-    <!-- 26 --><ScalarVariable name="codend.x" valueReference="200" causality="output" variability="continuous" initial="calculated"
+    <!-- 31 --><ScalarVariable name="codend.x" valueReference="200" causality="output" variability="continuous" initial="calculated"
       description="Cod-end node position, x: how far the net reaches behind the opening (for a net file: the free knot furthest along x).">
       <Real unit="m"/></ScalarVariable>
-    <!-- 27 --><ScalarVariable name="codend.y" valueReference="201" causality="output" variability="continuous" initial="calculated"
+    <!-- 32 --><ScalarVariable name="codend.y" valueReference="201" causality="output" variability="continuous" initial="calculated"
       description="Cod-end node position, y.">
       <Real unit="m"/></ScalarVariable>
-    <!-- 28 --><ScalarVariable name="codend.z" valueReference="202" causality="output" variability="continuous" initial="calculated"
+    <!-- 33 --><ScalarVariable name="codend.z" valueReference="202" causality="output" variability="continuous" initial="calculated"
       description="Cod-end node position, z.">
       <Real unit="m"/></ScalarVariable>
-    <!-- 29 --><ScalarVariable name="drag.x" valueReference="203" causality="output" variability="continuous" initial="calculated"
+    <!-- 34 --><ScalarVariable name="drag.x" valueReference="203" causality="output" variability="continuous" initial="calculated"
       description="Force the net exerts on the opening (sum of the twine pulls on the fixed knots), x: what a warp or frame model receives. At equilibrium it equals the total flow load.">
       <Real unit="N"/></ScalarVariable>
-    <!-- 30 --><ScalarVariable name="drag.y" valueReference="204" causality="output" variability="continuous" initial="calculated"
+    <!-- 35 --><ScalarVariable name="drag.y" valueReference="204" causality="output" variability="continuous" initial="calculated"
       description="Force the net exerts on the opening, y.">
       <Real unit="N"/></ScalarVariable>
-    <!-- 31 --><ScalarVariable name="drag.z" valueReference="205" causality="output" variability="continuous" initial="calculated"
+    <!-- 36 --><ScalarVariable name="drag.z" valueReference="205" causality="output" variability="continuous" initial="calculated"
       description="Force the net exerts on the opening, z.">
       <Real unit="N"/></ScalarVariable>
-    <!-- 32 --><ScalarVariable name="stretch.max" valueReference="206" causality="output" variability="continuous" initial="calculated"
+    <!-- 37 --><ScalarVariable name="stretch.max" valueReference="206" causality="output" variability="continuous" initial="calculated"
       description="Largest twine stretch L/l0.">
       <Real unit="1"/></ScalarVariable>
-    <!-- 33 --><ScalarVariable name="tension.max" valueReference="207" causality="output" variability="continuous" initial="calculated"
+    <!-- 38 --><ScalarVariable name="tension.max" valueReference="207" causality="output" variability="continuous" initial="calculated"
       description="Largest twine tension.">
       <Real unit="N"/></ScalarVariable>
-    <!-- 34 --><ScalarVariable name="solver.iterations" valueReference="208" causality="output" variability="discrete" initial="calculated"
+    <!-- 39 --><ScalarVariable name="solver.iterations" valueReference="208" causality="output" variability="discrete" initial="calculated"
       description="Solver iterations of the last step (all continuation sub-steps); 0 when the inputs had not changed and the step did no solve.">
       <Integer/></ScalarVariable>
-    <!-- 35 --><ScalarVariable name="solver.residual" valueReference="209" causality="output" variability="continuous" initial="calculated"
+    <!-- 40 --><ScalarVariable name="solver.residual" valueReference="209" causality="output" variability="continuous" initial="calculated"
       description="Largest nodal residual force of the current equilibrium (recomputed from the positions, independent of the solver).">
       <Real unit="N"/></ScalarVariable>
-    <!-- 36 --><ScalarVariable name="solver.converged" valueReference="210" causality="output" variability="discrete" initial="calculated"
+    <!-- 41 --><ScalarVariable name="solver.converged" valueReference="210" causality="output" variability="discrete" initial="calculated"
       description="Whether the last step ended at an equilibrium within solver.tolerance (false after a step that returned fmi2Discard; the outputs then still describe the previous equilibrium).">
       <Boolean/></ScalarVariable>
-    <!-- 37 --><ScalarVariable name="net.length" valueReference="211" causality="output" variability="continuous" initial="calculated"
+    <!-- 42 --><ScalarVariable name="net.length" valueReference="211" causality="output" variability="continuous" initial="calculated"
       description="Length of the net behind the opening: the largest knot x.">
       <Real unit="m"/></ScalarVariable>
-    <!-- 38 --><ScalarVariable name="net.maxRadius" valueReference="212" causality="output" variability="continuous" initial="calculated"
+    <!-- 43 --><ScalarVariable name="net.maxRadius" valueReference="212" causality="output" variability="continuous" initial="calculated"
       description="Largest knot distance from the net axis.">
       <Real unit="m"/></ScalarVariable>
-    <!-- 39 --><ScalarVariable name="energy" valueReference="213" causality="output" variability="continuous" initial="calculated"
+    <!-- 44 --><ScalarVariable name="energy" valueReference="213" causality="output" variability="continuous" initial="calculated"
       description="Total energy of the equilibrium: twine elastic energy minus the work of the flow loads.">
       <Real unit="J"/></ScalarVariable>
-    <!-- 40 --><ScalarVariable name="solver.substeps" valueReference="214" causality="output" variability="discrete" initial="calculated"
+    <!-- 45 --><ScalarVariable name="solver.substeps" valueReference="214" causality="output" variability="discrete" initial="calculated"
       description="Solves done in the last step: 1 normally, more when continuation split a large input change, 0 when the step did no solve.">
       <Integer/></ScalarVariable>
-    <!-- 41 --><ScalarVariable name="solver.slackTwines" valueReference="215" causality="output" variability="discrete" initial="calculated"
+    <!-- 46 --><ScalarVariable name="solver.slackTwines" valueReference="215" causality="output" variability="discrete" initial="calculated"
       description="Twines of the current equilibrium that are slack (L &lt;= l0, no tension).">
       <Integer/></ScalarVariable>
-    <!-- 42 --><ScalarVariable name="solver.solveTime" valueReference="216" causality="output" variability="continuous" initial="calculated"
+    <!-- 47 --><ScalarVariable name="solver.solveTime" valueReference="216" causality="output" variability="continuous" initial="calculated"
       description="Wall-clock time of the last step's solve (0 when it did no solve). Differs from run to run: leave it out of reproducibility checks.">
       <Real unit="s"/></ScalarVariable>
+    <!-- 48 --><ScalarVariable name="catch.frontRadius" valueReference="217" causality="output" variability="continuous" initial="calculated"
+      description="Mean distance from the net axis of the knots of the catch front (knot row 2(M - catch.blockedMeshes)); 0 without a catch.">
+      <Real unit="m"/></ScalarVariable>
+    <!-- 49 --><ScalarVariable name="solver.loadUpdates" valueReference="218" causality="output" variability="discrete" initial="calculated"
+      description="Re-evaluations of the loads in the last step's solve (loads that follow the net: loads.model 3 or a catch); 0 for dead loads.">
+      <Integer/></ScalarVariable>
 
-    <!-- 43 --><ScalarVariable name="net.nodes" valueReference="300" causality="calculatedParameter" variability="fixed" initial="calculated"
+    <!-- 50 --><ScalarVariable name="net.nodes" valueReference="300" causality="calculatedParameter" variability="fixed" initial="calculated"
       description="Knots of the net, fixed ones included.">
       <Integer/></ScalarVariable>
-    <!-- 44 --><ScalarVariable name="net.twines" valueReference="301" causality="calculatedParameter" variability="fixed" initial="calculated"
+    <!-- 51 --><ScalarVariable name="net.twines" valueReference="301" causality="calculatedParameter" variability="fixed" initial="calculated"
       description="Twines of the net.">
       <Integer/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
-      <Unknown index="38"/>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
-      <Unknown index="41"/>
-      <Unknown index="42"/>
-    </Outputs>
-    <InitialUnknowns>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
       <Unknown index="31"/>
       <Unknown index="32"/>
       <Unknown index="33"/>
@@ -237,6 +235,34 @@
       <Unknown index="42"/>
       <Unknown index="43"/>
       <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -54,6 +54,8 @@ pub fn json(scene: &Scene, name: &str, config: &SceneConfig) -> String {
         "factorisations": r.factorisations,
         "gradients": r.gradients,
         "substeps": r.substeps,
+        "load_updates": r.load_updates,
+        "catch_front_radius": o.catch_front_radius,
     })
     .to_string()
 }
@@ -78,13 +80,15 @@ pub fn table(scene: &Scene, name: &str, config: &SceneConfig) -> String {
     line(
         "solver",
         format!(
-            "{} to {:.1e} N: {} after {} iterations ({} factorisations, {} gradients) in {:.3} s",
+            "{} to {:.1e} N: {} after {} iterations ({} factorisations, {} gradients, {} \
+             load updates) in {:.3} s",
             method_name(config.solver.method),
             config.solver.tolerance,
             r.termination,
             r.iterations,
             r.factorisations,
             r.gradients,
+            r.load_updates,
             r.seconds
         ),
     );

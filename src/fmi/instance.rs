@@ -26,7 +26,9 @@ use super::types::*;
 use super::variables::*;
 use crate::model::{LoadModel, TwineLaw};
 use crate::net::{CodendSpec, Opening};
-use crate::scene::{Inputs, Method, NetSource, Scene, SceneConfig, SceneError, SolverSettings};
+use crate::scene::{
+    CatchSettings, Inputs, Method, NetSource, Scene, SceneConfig, SceneError, SolverSettings,
+};
 use crate::solver::Progress;
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -255,6 +257,8 @@ impl Instance {
             Output::SolverSubsteps => count(r.substeps),
             Output::SolverSlackTwines => count(o.slack_twines),
             Output::SolverSolveTime => Value::Real(r.seconds),
+            Output::CatchFrontRadius => Value::Real(o.catch_front_radius),
+            Output::SolverLoadUpdates => count(r.load_updates),
         }
     }
 
@@ -414,7 +418,7 @@ impl Instance {
         let inputs = self.inputs();
         if self.built.is_none() {
             let opening = (inputs.opening_a, inputs.opening_b);
-            let (config, base) = self.scene_config(opening, inputs.flow)?;
+            let (config, base) = self.scene_config(opening, inputs.flow, inputs.blocked_meshes)?;
             let logger = &self.logger;
             let scene = if logger.enabled(Category::NonlinearSystems) {
                 Scene::new_with(&config, base.as_deref(), &mut |p| log_progress(logger, p))
@@ -642,12 +646,18 @@ pub fn check_value(v: &Variable, value: &Value) -> Result<(), String> {
                 | P::LoadsDragCoefficient
                 | P::SolverMethod
                 | P::SolverMaxIterations
-                | P::SolverMaxContinuationDepth => Ok(()),
+                | P::SolverMaxContinuationDepth
+                | P::LoadsNormalCoefficient
+                | P::LoadsTangentialCoefficient
+                | P::CatchPressureCoefficient
+                | P::SolverMaxLoadUpdates => Ok(()),
             }
         }
         Role::Input(i) => match i {
             Input::FlowX | Input::FlowY | Input::FlowZ => Ok(()),
             Input::OpeningA | Input::OpeningB => positive(),
+            // Range (<= net.meshesAlong) is the scene's check: it depends on the net.
+            Input::CatchBlockedMeshes => Ok(()),
         },
         Role::Output(_) | Role::Calculated(_) => Err(format!("{} is computed, not set", v.name)),
     }

@@ -21,7 +21,7 @@ use super::variables::{GUID, VARIABLES};
 use crate::scene::{SceneState, SolveReport};
 use std::ffi::CString;
 
-const MAGIC: &[u8; 8] = b"CodEndS\x01";
+const MAGIC: &[u8; 8] = b"CodEndS\x02";
 
 /// What the step outputs `solver.*` report.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -31,6 +31,8 @@ pub struct StepReport {
     pub converged: bool,
     /// Wall time of the solve, s.
     pub seconds: f64,
+    /// Load re-evaluations (loads that follow the net).
+    pub load_updates: usize,
 }
 
 impl From<SolveReport> for StepReport {
@@ -40,6 +42,7 @@ impl From<SolveReport> for StepReport {
             substeps: r.substeps,
             converged: r.converged,
             seconds: r.seconds,
+            load_updates: r.load_updates,
         }
     }
 }
@@ -103,6 +106,7 @@ impl Snapshot {
         out.extend_from_slice(&(r.substeps as u64).to_le_bytes());
         out.push(u8::from(r.converged));
         put_f64(&mut out, r.seconds);
+        out.extend_from_slice(&(r.load_updates as u64).to_le_bytes());
         match &self.scene {
             None => out.push(0),
             Some(s) => {
@@ -176,6 +180,7 @@ impl Snapshot {
             substeps: r.u64()? as usize,
             converged: r.u8()? != 0,
             seconds: r.f64()?,
+            load_updates: r.u64()? as usize,
         };
         let scene = match r.u8()? {
             0 => None,

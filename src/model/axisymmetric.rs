@@ -29,6 +29,10 @@ pub struct AxisymmetricCodend {
     pub axial_load: f64,
     /// Radial load per knot, N.
     pub radial_load: f64,
+    /// Per-row loads instead of the uniform ones when not empty: `[axial, radial]` per knot of
+    /// rows 1 … 2M − 1 (N), and `codend_load`, the axial load on the whole cod-end node (N).
+    pub row_loads: Vec<[f64; 2]>,
+    pub codend_load: f64,
     /// Slack-twine stiffness in the Hessian, as fractions of k1 (axial /l0, sideways).
     pub slack_axial_fraction: f64,
     pub slack_sideways_fraction: f64,
@@ -64,6 +68,8 @@ impl AxisymmetricCodend {
             law,
             axial_load,
             radial_load,
+            row_loads: Vec::new(),
+            codend_load: 0.0,
             slack_axial_fraction: 1e-3,
             slack_sideways_fraction: 1e-4,
             col_ptr: Vec::new(),
@@ -168,11 +174,31 @@ impl AxisymmetricCodend {
         elastic - self.load_work(z)
     }
 
+    /// Axial and radial load per knot of row `k + 1`, N.
+    fn row_load(&self, k: usize) -> [f64; 2] {
+        if self.row_loads.is_empty() {
+            [self.axial_load, self.radial_load]
+        } else {
+            self.row_loads[k]
+        }
+    }
+
+    /// The cod-end node's axial load per sector, N.
+    fn codend_share(&self) -> f64 {
+        let whole = if self.row_loads.is_empty() {
+            self.axial_load
+        } else {
+            self.codend_load
+        };
+        whole / self.meshes_around as f64
+    }
+
     fn load_work(&self, z: &[f64]) -> f64 {
         let n = self.dim();
-        let mut w = self.axial_load * z[n - 1] / self.meshes_around as f64;
+        let mut w = self.codend_share() * z[n - 1];
         for k in 0..self.rows - 1 {
-            w += self.axial_load * z[2 * k] + self.radial_load * z[2 * k + 1];
+            let [axial, radial] = self.row_load(k);
+            w += axial * z[2 * k] + radial * z[2 * k + 1];
         }
         w
     }
@@ -182,10 +208,11 @@ impl AxisymmetricCodend {
         let n = self.dim();
         let l0 = self.mesh_side;
         for k in 0..self.rows - 1 {
-            g[2 * k] = -self.axial_load;
-            g[2 * k + 1] = -self.radial_load;
+            let [axial, radial] = self.row_load(k);
+            g[2 * k] = -axial;
+            g[2 * k + 1] = -radial;
         }
-        g[n - 1] = -self.axial_load / self.meshes_around as f64;
+        g[n - 1] = -self.codend_share();
         let mut elastic = 0.0;
         for t in self.twines() {
             let d = self.far_position(z, &t) - self.near_position(z, t.near);

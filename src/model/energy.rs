@@ -312,6 +312,11 @@ impl TotalEnergy {
         self.slack_scale.set(scale.clamp(f64::MIN_POSITIVE, 1.0));
     }
 
+    /// The current multiplier of the slack-twine stiffness (see [`TotalEnergy::set_slack_scale`]).
+    pub fn slack_scale(&self) -> f64 {
+        self.slack_scale.get()
+    }
+
     /// Twine stiffness block `∂²e/∂x_b²` (3×3, N/m), with the slack regularisation.
     #[inline]
     fn twine_block(&self, d: &Vector3<f64>, l0: f64) -> Matrix3<f64> {

@@ -7,8 +7,14 @@
 //!   knot, plus the same radial lift as `Paper` (the paper pairs its drag formula with a radial
 //!   dead lift "computed from similar formulas").
 //!
+//! - `Morison`: drag on every twine from the flow's normal and tangential components relative to
+//!   the twine's *current* direction and length (see [`super::morison`]), half to each end knot;
+//!   no lift. These loads follow the net: they are not the gradient of an energy, and the scene
+//!   solves the non-conservative equilibrium (`scene/follower.rs`).
+//!
 //! Loads on fixed knots are irrelevant (they are reactions) and set to zero.
 
+use super::morison::TwineDrag;
 use crate::net::Net;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -41,6 +47,17 @@ pub enum LoadModel {
         /// Reference speed of the lift, m/s (1).
         reference_speed: f64,
     },
+    /// Morison drag on every twine, from its current length and direction.
+    Morison {
+        /// Water density ρ, kg/m³ (1025).
+        water_density: f64,
+        /// Twine diameter D, m (0.004).
+        twine_diameter: f64,
+        /// Normal drag coefficient C_n (1.2).
+        normal_coefficient: f64,
+        /// Tangential drag coefficient C_t (0.1).
+        tangential_coefficient: f64,
+    },
 }
 
 impl Default for LoadModel {
@@ -69,6 +86,22 @@ impl LoadModel {
             lift_per_knot: 0.016,
             reference_speed: 1.0,
         }
+    }
+
+    /// Morison drag with ρ = 1025 kg/m³, D = 4 mm, C_n = 1.2, C_t = 0.1.
+    pub fn morison() -> Self {
+        LoadModel::Morison {
+            water_density: 1025.0,
+            twine_diameter: 0.004,
+            normal_coefficient: 1.2,
+            tangential_coefficient: 0.1,
+        }
+    }
+
+    /// Whether the loads depend on the net's configuration (then the equilibrium is not an
+    /// energy minimum and the scene iterates on the loads).
+    pub fn follows_the_net(&self) -> bool {
+        matches!(self, LoadModel::Morison { .. })
     }
 
     /// Checks every parameter is finite, non-negative, and the reference speed positive.
@@ -102,6 +135,20 @@ impl LoadModel {
                 ],
                 reference_speed,
             ),
+            LoadModel::Morison {
+                water_density,
+                twine_diameter,
+                normal_coefficient,
+                tangential_coefficient,
+            } => (
+                vec![
+                    ("water density", water_density),
+                    ("twine diameter", twine_diameter),
+                    ("normal drag coefficient", normal_coefficient),
+                    ("tangential drag coefficient", tangential_coefficient),
+                ],
+                1.0,
+            ),
         };
         for (name, v) in values {
             if !(v.is_finite() && v >= 0.0) {
@@ -116,9 +163,8 @@ impl LoadModel {
         Ok(())
     }
 
-    /// Writes the flow load on every node into `out` (N), for the flow velocity `flow` (m/s).
-    /// `radial[i]` is the unit lift direction of node i (zero: no lift). Fixed nodes get zero.
-    /// The net's own per-node loads, if any, are added.
+    /// Writes the flow load on every node into `out` (N), for the flow velocity `flow` (m/s),
+    /// at the net's own node positions (what the dead-load models use anyway).
     pub fn nodal_loads(
         &self,
         net: &Net,
@@ -126,7 +172,22 @@ impl LoadModel {
         flow: Vector3<f64>,
         out: &mut [Vector3<f64>],
     ) {
+        self.nodal_loads_at(net, radial, &net.nodes, flow, out)
+    }
+
+    /// Writes the flow load on every node into `out` (N) with the net at `positions` (m), for
+    /// the flow velocity `flow` (m/s). `radial[i]` is the unit lift direction of node i (zero:
+    /// no lift). Fixed nodes get zero. The net's own per-node loads, if any, are added.
+    pub fn nodal_loads_at(
+        &self,
+        net: &Net,
+        radial: &[Vector3<f64>],
+        positions: &[Vector3<f64>],
+        flow: Vector3<f64>,
+        out: &mut [Vector3<f64>],
+    ) {
         debug_assert_eq!(out.len(), net.nodes.len());
+        debug_assert_eq!(positions.len(), net.nodes.len());
         out.iter_mut().for_each(|f| *f = Vector3::zeros());
         let speed = flow.norm();
         if speed > 0.0 {
@@ -142,6 +203,7 @@ impl LoadModel {
                     reference_speed,
                     ..
                 } => (lift_per_knot, reference_speed),
+                LoadModel::Morison { .. } => (0.0, 1.0),
             };
             let scale = (speed / reference_speed).powi(2);
             match *self {
@@ -170,6 +232,14 @@ impl LoadModel {
                         out[t.b] += half;
                     }
                 }
+                LoadModel::Morison { .. } => {
+                    let drag = self.morison_factors().expect("Morison");
+                    for t in &net.twines {
+                        let half = drag.force(positions[t.b] - positions[t.a], flow) * 0.5;
+                        out[t.a] += half;
+                        out[t.b] += half;
+                    }
+                }
             }
             if lift > 0.0 {
                 for (i, f) in out.iter_mut().enumerate() {
@@ -188,6 +258,50 @@ impl LoadModel {
         for (f, &fixed) in out.iter_mut().zip(&net.fixed) {
             if fixed {
                 *f = Vector3::zeros();
+            }
+        }
+    }
+
+    /// The Morison factors of this model, if it is `Morison`.
+    fn morison_factors(&self) -> Option<TwineDrag> {
+        match *self {
+            LoadModel::Morison {
+                water_density,
+                twine_diameter,
+                normal_coefficient,
+                tangential_coefficient,
+            } => Some(TwineDrag {
+                half_rho_diameter: 0.5 * water_density * twine_diameter,
+                normal: normal_coefficient,
+                tangential: tangential_coefficient,
+            }),
+            _ => None,
+        }
+    }
+
+    /// Adds `(∂f/∂x) v` to `out` (N): the derivative of the nodal loads at `positions` in the
+    /// direction `v` (m, per node; fixed nodes' entries are ignored, their rows stay zero).
+    /// Zero for the dead-load models.
+    pub fn add_jacobian_product(
+        &self,
+        net: &Net,
+        positions: &[Vector3<f64>],
+        flow: Vector3<f64>,
+        v: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        let Some(drag) = self.morison_factors() else {
+            return;
+        };
+        let moving = |i: usize| if net.fixed[i] { Vector3::zeros() } else { v[i] };
+        for t in &net.twines {
+            let j = drag.jacobian(positions[t.b] - positions[t.a], flow);
+            let half = j * (moving(t.b) - moving(t.a)) * 0.5;
+            if !net.fixed[t.a] {
+                out[t.a] += half;
+            }
+            if !net.fixed[t.b] {
+                out[t.b] += half;
             }
         }
     }

@@ -9,6 +9,7 @@
 //!   "loads": {"model": "paper", "drag_per_knot": 0.03, "lift_per_knot": 0.016,
 //!             "reference_speed": 1},
 //!   "flow": [1, 0, 0],
+//!   "catch": {"blocked_meshes": 0, "pressure_coefficient": 1.4, "water_density": 1025},
 //!   "solver": {"method": "newton", "tolerance": 1e-6, "max_iterations": 200}
 //! }
 //! ```
@@ -48,6 +49,17 @@ pub enum Method {
     Cg,
 }
 
+/// How the equilibrium is found when the loads follow the net (see `scene/follower.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FollowerMethod {
+    /// Inexact Newton on the residual, GMRES preconditioned by the elastic Hessian's Cholesky.
+    #[default]
+    NewtonKrylov,
+    /// Fixed point: minimise under loads frozen at the current shape, re-evaluate, repeat.
+    Picard,
+}
+
 /// Solver settings of a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -59,6 +71,11 @@ pub struct SolverSettings {
     pub max_iterations: usize,
     /// Most halvings of an input change tried by continuation before a step gives up.
     pub max_continuation_depth: usize,
+    /// Most load re-evaluations per solve when the loads follow the net (Morison, catch):
+    /// fixed-point updates and Newton–Krylov residuals together.
+    pub max_load_updates: usize,
+    /// Method for loads that follow the net.
+    pub follower_method: FollowerMethod,
 }
 
 impl Default for SolverSettings {
@@ -68,6 +85,8 @@ impl Default for SolverSettings {
             tolerance: 1e-6,
             max_iterations: 200,
             max_continuation_depth: 5,
+            max_load_updates: 500,
+            follower_method: FollowerMethod::NewtonKrylov,
         }
     }
 }
@@ -82,6 +101,49 @@ impl SolverSettings {
     }
 }
 
+/// The catch: the blocked meshes (an input, its starting value here) and the pressure law
+/// `p = ½ ρ C |U|²` (Pa) on the netting behind the catch front.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CatchSettings {
+    /// Mesh rows blocked by catch, counted from the cod-end (0 = no catch).
+    pub blocked_meshes: f64,
+    /// Pressure coefficient C (1.4).
+    pub pressure_coefficient: f64,
+    /// Water density ρ, kg/m³ (1025).
+    pub water_density: f64,
+}
+
+impl Default for CatchSettings {
+    fn default() -> Self {
+        CatchSettings {
+            blocked_meshes: 0.0,
+            pressure_coefficient: 1.4,
+            water_density: 1025.0,
+        }
+    }
+}
+
+impl CatchSettings {
+    /// Catch pressure at flow speed `speed` (m/s), Pa.
+    pub fn pressure(&self, speed: f64) -> f64 {
+        0.5 * self.water_density * self.pressure_coefficient * speed * speed
+    }
+
+    /// Checks the coefficients are finite and >= 0 (the blocked meshes are checked as an input).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("catch pressure coefficient", self.pressure_coefficient),
+            ("water density", self.water_density),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} = {v}; it must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A whole scene.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -92,6 +154,7 @@ pub struct SceneConfig {
     pub loads: LoadModel,
     /// Water velocity relative to the opening frame, m/s.
     pub flow: [f64; 3],
+    pub catch: CatchSettings,
     pub solver: SolverSettings,
 }
 
@@ -103,6 +166,7 @@ impl Default for SceneConfig {
             law: TwineLaw::paper(),
             loads: LoadModel::paper(),
             flow: [1.0, 0.0, 0.0],
+            catch: CatchSettings::default(),
             solver: SolverSettings::default(),
         }
     }
@@ -110,27 +174,60 @@ impl Default for SceneConfig {
 
 impl SceneConfig {
     /// A built-in scene by name: `paper-circle`, `paper-ellipse`, `paper-square`,
-    /// `paper-four-knots` (N = 100, M = 52, l0 = 0.05 m, the paper's law and loads, 1 m/s).
+    /// `paper-four-knots` (N = 100, M = 52, l0 = 0.05 m, the paper's law and loads, 1 m/s);
+    /// `morison-circle`, `morison-ellipse` (the same nets under Morison drag) and
+    /// `catch-circle` (Morison drag and 10 meshes of catch).
     pub fn builtin(name: &str) -> Option<Self> {
-        let opening = match name {
-            "paper-circle" => Opening::Ellipse { a: 0.8, b: 0.8 },
-            "paper-ellipse" => Opening::Ellipse { a: 0.8, b: 0.4 },
-            "paper-square" => Opening::Rectangle { a: 0.8, b: 0.8 },
-            "paper-four-knots" => Opening::FourKnots { a: 0.8, b: 0.8 },
+        let (opening, loads, blocked_meshes) = match name {
+            "paper-circle" => (Opening::Ellipse { a: 0.8, b: 0.8 }, LoadModel::paper(), 0.0),
+            "paper-ellipse" => (Opening::Ellipse { a: 0.8, b: 0.4 }, LoadModel::paper(), 0.0),
+            "paper-square" => (
+                Opening::Rectangle { a: 0.8, b: 0.8 },
+                LoadModel::paper(),
+                0.0,
+            ),
+            "paper-four-knots" => (
+                Opening::FourKnots { a: 0.8, b: 0.8 },
+                LoadModel::paper(),
+                0.0,
+            ),
+            "morison-circle" => (
+                Opening::Ellipse { a: 0.8, b: 0.8 },
+                LoadModel::morison(),
+                0.0,
+            ),
+            "morison-ellipse" => (
+                Opening::Ellipse { a: 0.8, b: 0.4 },
+                LoadModel::morison(),
+                0.0,
+            ),
+            "catch-circle" => (
+                Opening::Ellipse { a: 0.8, b: 0.8 },
+                LoadModel::morison(),
+                10.0,
+            ),
             _ => return None,
         };
         Some(SceneConfig {
             opening,
+            loads,
+            catch: CatchSettings {
+                blocked_meshes,
+                ..Default::default()
+            },
             ..Default::default()
         })
     }
 
     /// Names accepted by [`SceneConfig::builtin`].
-    pub const BUILTIN: [&'static str; 4] = [
+    pub const BUILTIN: [&'static str; 7] = [
         "paper-circle",
         "paper-ellipse",
         "paper-square",
         "paper-four-knots",
+        "morison-circle",
+        "morison-ellipse",
+        "catch-circle",
     ];
 
     /// Parses a scene from JSON text.

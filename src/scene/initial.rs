@@ -17,6 +17,12 @@ use std::f64::consts::PI;
 /// circle's full solve starts at its answer; further digits are the full Newton's job.
 const SECTOR_TOLERANCE: f64 = 1e-9;
 
+/// A sector solve that stops above [`SECTOR_TOLERANCE`] but below this, N, still gives the guess.
+const GUESS_TOLERANCE: f64 = 1e-7;
+
+/// Most fixed-point passes of the sector problem under loads that follow the net.
+const FOLLOWER_SECTOR_PASSES: usize = 200;
+
 struct Sector<'a>(&'a AxisymmetricCodend);
 
 impl Objective for Sector<'_> {
@@ -76,7 +82,63 @@ fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
                 lift_per_knot * (speed / reference_speed).powi(2),
             )
         }
+        LoadModel::Morison {
+            water_density,
+            twine_diameter,
+            normal_coefficient,
+            tangential_coefficient,
+        } => {
+            // A first estimate for twines at 45° to the flow: along the flow a twine at angle θ
+            // gets ½ρD l0 U² (C_n sin³θ + C_t cos³θ); the knot gets two twines' worth. The
+            // sector solve then refines it on its own shape (`morison_knot_loads`).
+            let per_twine = 0.5
+                * water_density
+                * twine_diameter
+                * mesh_side
+                * speed
+                * speed
+                * (normal_coefficient + tangential_coefficient)
+                * 0.5f64.powf(1.5);
+            (2.0 * per_twine, 0.0)
+        }
     }
+}
+
+/// Per-row axial and radial loads per knot (rows 1 … 2M − 1) and the cod-end node's axial
+/// load of `loads` on the net placed at `nodes` (flow along +x), N: the sector problem's loads
+/// for that shape.
+fn row_loads(
+    codend: &Codend,
+    loads: &LoadModel,
+    nodes: &[Vector3<f64>],
+    speed: f64,
+) -> (Vec<[f64; 2]>, f64) {
+    let net = &codend.net;
+    let n = codend.spec.meshes_around;
+    let rows = codend.spec.rows();
+    let mut per_node = vec![Vector3::zeros(); nodes.len()];
+    let radial: Vec<Vector3<f64>> = vec![Vector3::zeros(); nodes.len()];
+    loads.nodal_loads_at(
+        net,
+        &radial,
+        nodes,
+        Vector3::new(speed, 0.0, 0.0),
+        &mut per_node,
+    );
+    let per_row = (1..rows)
+        .map(|r| {
+            let (mut axial, mut outward) = (0.0, 0.0);
+            for i in r * n..(r + 1) * n {
+                axial += per_node[i].x;
+                let out = Vector3::new(0.0, nodes[i].y, nodes[i].z);
+                if let Some(out) = out.try_normalize(1e-12) {
+                    outward += per_node[i].dot(&out);
+                }
+            }
+            [axial / n as f64, outward / n as f64]
+        })
+        .collect();
+    (per_row, per_node[codend.codend_node].x)
 }
 
 /// Radius of the sector problem, m: the radius of the circle whose inscribed N-gon has the
@@ -105,7 +167,7 @@ pub(crate) fn initial_configuration(
     if !(axial > 0.0) {
         return codend.cone(CONE_STRETCH);
     }
-    let problem = AxisymmetricCodend::new(
+    let mut problem = AxisymmetricCodend::new(
         spec.meshes_around,
         spec.rows(),
         spec.mesh_side,
@@ -115,20 +177,52 @@ pub(crate) fn initial_configuration(
         radial,
     );
     let mut z = problem.cone(CONE_STRETCH);
-    let mut sector = Sector(&problem);
-    let Ok(mut newton) = Newton::new(&sector) else {
+    let Ok(mut newton) = Newton::new(&Sector(&problem)) else {
         return codend.cone(CONE_STRETCH);
     };
     let params = NewtonParams {
         tolerance: SECTOR_TOLERANCE,
-        max_iterations: 500,
+        max_iterations: 100,
         ..Default::default()
     };
-    let report = newton.minimise(&mut sector, &mut z, &params, |_| {});
-    if !report.termination.converged() {
-        return codend.cone(CONE_STRETCH);
+    // Loads that follow the net: a fixed point on the sector problem, the per-row loads
+    // evaluated on the sector's own shape (each pass about a millisecond on the paper net);
+    // for a circle under axial flow its limit is the axisymmetric equilibrium.
+    let passes = if loads.follows_the_net() {
+        FOLLOWER_SECTOR_PASSES
+    } else {
+        1
+    };
+    let mut nodes = Vec::new();
+    let mut previous: Option<Vec<[f64; 2]>> = None;
+    for pass in 0..passes {
+        if pass > 0 {
+            let (rows, codend_load) = row_loads(codend, loads, &nodes, speed);
+            if !rows.iter().flatten().all(|v| v.is_finite()) || !codend_load.is_finite() {
+                break;
+            }
+            let change = previous.as_ref().map_or(f64::INFINITY, |p| {
+                p.iter()
+                    .flatten()
+                    .zip(rows.iter().flatten())
+                    .fold(0.0, |m, (a, b)| f64::max(m, (a - b).abs()))
+            });
+            previous = Some(rows.clone());
+            problem.row_loads = rows;
+            problem.codend_load = codend_load;
+            if change <= SECTOR_TOLERANCE {
+                break;
+            }
+        }
+        let report = newton.minimise(&mut Sector(&problem), &mut z, &params, |_| {});
+        // Rounding can stop the sector a little above its tight tolerance under large loads
+        // (Morison: ~12 N on the cod-end node); a guess that good is still a good guess.
+        if !(report.termination.converged() || report.residual <= GUESS_TOLERANCE) {
+            return codend.cone(CONE_STRETCH);
+        }
+        nodes = map_to_net(codend, &z, radius);
     }
-    map_to_net(codend, &z, radius)
+    nodes
 }
 
 /// Places knot (r, c) at radius `R_r` along a direction blended from the opening's shape to the

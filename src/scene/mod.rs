@@ -7,20 +7,24 @@
 //! scene is left exactly as it was and an error says why. Unchanged inputs do no solve.
 
 mod config;
+mod follower;
 mod geometry;
 mod initial;
+mod loads;
 mod state;
 
-pub use config::{Method, NetSource, SceneConfig, SolverSettings};
+pub use config::{CatchSettings, FollowerMethod, Method, NetSource, SceneConfig, SolverSettings};
 pub use state::{SceneState, StateError};
 
-use crate::model::{LawError, LoadModel, SlackStiffness, Summary, TotalEnergy, TwineLaw};
+use crate::model::{LawError, SlackStiffness, Summary, TotalEnergy, TwineLaw};
 use crate::net::{Codend, Net, NetError, Opening};
 use crate::solver::{
     ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
     Progress, Report, SparseHessian, Termination,
 };
+use follower::FollowerWorkspace;
 use geometry::NetGeometry;
+use loads::SceneLoads;
 use nalgebra::Vector3;
 use std::fmt;
 use std::path::Path;
@@ -34,6 +38,9 @@ pub struct Inputs {
     /// Opening semi-axes (ellipse, four knots) or half-sides (rectangle), m.
     pub opening_a: f64,
     pub opening_b: f64,
+    /// Mesh rows blocked by catch, counted from the cod-end (0 = no catch; fractional values
+    /// blend linearly between whole rows), see [`crate::model::CatchRegion`].
+    pub blocked_meshes: f64,
 }
 
 impl Inputs {
@@ -52,6 +59,12 @@ impl Inputs {
                 )));
             }
         }
+        if !(self.blocked_meshes.is_finite() && self.blocked_meshes >= 0.0) {
+            return Err(SceneError::BadInput(format!(
+                "catch blocked meshes = {}; it must be finite and >= 0",
+                self.blocked_meshes
+            )));
+        }
         Ok(())
     }
 
@@ -60,6 +73,7 @@ impl Inputs {
             flow: self.flow + (to.flow - self.flow) * s,
             opening_a: self.opening_a + (to.opening_a - self.opening_a) * s,
             opening_b: self.opening_b + (to.opening_b - self.opening_b) * s,
+            blocked_meshes: self.blocked_meshes + (to.blocked_meshes - self.blocked_meshes) * s,
         }
     }
 }
@@ -87,6 +101,8 @@ pub struct Outputs {
     pub max_radius: f64,
     /// Largest nodal residual force at this equilibrium, N.
     pub residual: f64,
+    /// Mean radius of the catch front (knot row `2(M − n)`), m; 0 without a catch.
+    pub catch_front_radius: f64,
 }
 
 /// How a solve went.
@@ -105,6 +121,9 @@ pub struct SolveReport {
     /// Hessian factorisations (Newton) or gradient evaluations (CG).
     pub factorisations: usize,
     pub gradients: usize,
+    /// Times the loads were re-evaluated on a new shape (loads that follow the net; 0 for
+    /// dead loads).
+    pub load_updates: usize,
 }
 
 impl SolveReport {
@@ -119,6 +138,7 @@ impl SolveReport {
             substeps: 0,
             factorisations: 0,
             gradients: 0,
+            load_updates: 0,
         }
     }
 }
@@ -197,11 +217,13 @@ impl SparseHessian for EnergyObjective<'_> {
 /// One simulation of one net.
 pub struct Scene {
     settings: SolverSettings,
-    loads: LoadModel,
+    loads: SceneLoads,
     geometry: NetGeometry,
     energy: TotalEnergy,
     newton: Option<Newton>,
     cg: Option<ConjugateGradient>,
+    /// Newton–Krylov workspace, built when loads that follow the net are first solved.
+    follower: Option<FollowerWorkspace>,
     /// The last good equilibrium: positions, inputs, outputs.
     state: SceneState,
     /// Scratch: per-node loads, displacements, candidate positions.
@@ -235,6 +257,7 @@ impl Scene {
     pub fn unsolved(config: &SceneConfig, base: Option<&Path>) -> Result<Self, SceneError> {
         config.law.validate().map_err(SceneError::Law)?;
         config.loads.validate().map_err(SceneError::Loads)?;
+        config.catch.validate().map_err(SceneError::Loads)?;
         let s = &config.solver;
         if !(s.tolerance.is_finite() && s.tolerance > 0.0) {
             return Err(SceneError::Config(format!(
@@ -248,17 +271,21 @@ impl Scene {
             flow: Vector3::from(config.flow),
             opening_a: a,
             opening_b: b,
+            blocked_meshes: config.catch.blocked_meshes,
         };
         inputs.validate()?;
+        let mut loads = SceneLoads::new(config.loads, config.catch);
+        loads.check_catch(&geometry, inputs.blocked_meshes)?;
         let net = geometry.net();
         let energy = TotalEnergy::new(net, config.law.clone(), SlackStiffness::default());
         let n = net.nodes.len();
         let mut scene = Scene {
             settings: config.solver,
-            loads: config.loads,
+            loads,
             energy,
             newton: None,
             cg: None,
+            follower: None,
             state: SceneState {
                 positions: geometry.initial_positions(&config.law, &config.loads, inputs.flow),
                 inputs,
@@ -275,7 +302,7 @@ impl Scene {
                 false,
             ),
         };
-        let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs);
+        let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs)?;
         scene.state.outputs = Some(outputs);
         Ok(scene)
     }
@@ -355,6 +382,9 @@ impl Scene {
             .inputs
             .validate()
             .map_err(|e| StateError::Corrupt(e.to_string()))?;
+        self.loads
+            .check_catch(&self.geometry, state.inputs.blocked_meshes)
+            .map_err(|e| StateError::Corrupt(e.to_string()))?;
         self.geometry
             .set_opening_size(state.inputs.opening_a, state.inputs.opening_b)?;
         self.state = state.clone();
@@ -400,7 +430,7 @@ impl Scene {
             .set_opening_size(inputs.opening_a, inputs.opening_b)?;
         self.state.positions =
             self.geometry
-                .initial_positions(self.energy.law(), &self.loads, inputs.flow);
+                .initial_positions(self.energy.law(), &self.loads.model, inputs.flow);
         let result = self.equilibrate_from_current(inputs, &mut |_| {});
         if result.is_err() {
             self.geometry
@@ -476,6 +506,8 @@ impl Scene {
         progress: &mut dyn FnMut(Progress),
     ) -> Result<(), SceneError> {
         let from = self.state.inputs;
+        self.loads
+            .check_catch(&self.geometry, target.blocked_meshes)?;
         self.geometry
             .set_opening_size(target.opening_a, target.opening_b)?;
         self.geometry.warm_start(
@@ -483,31 +515,18 @@ impl Scene {
             (from.opening_a, from.opening_b),
             &mut self.candidate,
         );
-        self.loads.nodal_loads(
-            self.geometry.net(),
-            self.geometry.radial(),
-            target.flow,
-            &mut self.node_loads,
-        );
-        self.energy.set_reference(&self.candidate);
-        self.energy.set_loads(&self.node_loads);
-        self.unknowns.clear();
-        self.unknowns.resize(self.energy.dim(), 0.0);
-        let report = self.minimise(progress)?;
+        let settled = self.settle(&target, total, progress);
         total.substeps += 1;
-        total.iterations += report.iterations;
-        total.residual = report.residual;
-        total.termination = report.termination;
-        total.factorisations += report.evaluations.factorisations;
-        total.gradients += report.evaluations.gradients;
-        if !report.termination.converged() {
+        if let Err(e) = settled {
             self.geometry
                 .set_opening_size(from.opening_a, from.opening_b)?;
-            return Err(SceneError::NotConverged(*total));
+            return Err(match e {
+                SceneError::NotConverged(_) => SceneError::NotConverged(*total),
+                e => e,
+            });
         }
-        let mut positions = std::mem::take(&mut self.candidate);
-        self.energy.positions(&self.unknowns, &mut positions);
-        let outputs = self.outputs_for(&positions, &target);
+        let positions = std::mem::take(&mut self.candidate);
+        let outputs = self.outputs_for(&positions, &target)?;
         self.candidate = std::mem::replace(&mut self.state.positions, positions);
         self.state.inputs = target;
         self.state.outputs = Some(outputs);
@@ -515,8 +534,16 @@ impl Scene {
         Ok(())
     }
 
-    fn minimise(&mut self, progress: &mut dyn FnMut(Progress)) -> Result<Report, SceneError> {
-        let s = self.settings;
+    /// Minimises the energy set up in `self.energy` from `self.unknowns` to `tolerance` (N).
+    fn minimise(
+        &mut self,
+        tolerance: f64,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Report, SceneError> {
+        let s = SolverSettings {
+            tolerance,
+            ..self.settings
+        };
         let mut objective = EnergyObjective(&self.energy);
         Ok(match s.method {
             Method::Newton => {
@@ -566,14 +593,14 @@ impl Scene {
     }
 
     /// Outputs of `positions` at `inputs` (recomputes the loads for the summary).
-    fn outputs_for(&mut self, positions: &[Vector3<f64>], inputs: &Inputs) -> Outputs {
+    fn outputs_for(
+        &mut self,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+    ) -> Result<Outputs, SceneError> {
+        self.loads
+            .at(&self.geometry, positions, inputs, &mut self.node_loads)?;
         let net = self.geometry.net();
-        self.loads.nodal_loads(
-            net,
-            self.geometry.radial(),
-            inputs.flow,
-            &mut self.node_loads,
-        );
         let summary = Summary::compute(net, self.energy.law(), positions, &self.node_loads);
         let residual = nodal_residual(net, self.energy.law(), positions, &self.node_loads);
         let applied_load = self
@@ -583,7 +610,8 @@ impl Scene {
             .filter(|(_, &fixed)| !fixed)
             .map(|(f, _)| f)
             .sum();
-        Outputs {
+        let catch_front_radius = self.loads.front_radius(&self.geometry, positions, inputs);
+        Ok(Outputs {
             codend: positions[self.geometry.codend_node()],
             opening_force: summary.forces.opening_force,
             applied_load,
@@ -594,7 +622,33 @@ impl Scene {
             length: summary.length,
             max_radius: summary.max_radius,
             residual,
-        }
+            catch_front_radius,
+        })
+    }
+
+    /// All loads on every node with the net at `positions` (m) under `inputs`, N: the flow
+    /// loads of the scene's model plus the catch pressure; fixed nodes get zero.
+    pub fn loads_at(
+        &mut self,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+    ) -> Result<Vec<Vector3<f64>>, SceneError> {
+        let mut out = vec![Vector3::zeros(); positions.len()];
+        self.loads.at(&self.geometry, positions, inputs, &mut out)?;
+        Ok(out)
+    }
+
+    /// The derivative of [`Scene::loads_at`] in the direction `v` (m per node), N.
+    pub fn load_jacobian_product(
+        &mut self,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+        v: &[Vector3<f64>],
+    ) -> Result<Vec<Vector3<f64>>, SceneError> {
+        let mut out = vec![Vector3::zeros(); positions.len()];
+        self.loads
+            .add_jacobian_product(&self.geometry, positions, inputs, v, &mut out)?;
+        Ok(out)
     }
 
     /// Opening shape of the scene.

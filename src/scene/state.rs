@@ -48,20 +48,30 @@ impl From<NetError> for StateError {
     }
 }
 
-const MAGIC: &[u8; 8] = b"CODEND\x01\x00";
+/// Version 2: the inputs hold the blocked catch meshes, the outputs the catch front radius.
+const MAGIC: &[u8; 8] = b"CODEND\x02\x00";
+/// The converged flag and the inputs.
+const INPUT_VALUES: usize = 7;
 const OUTPUT_VALUES: usize = 17;
 
 impl SceneState {
     /// Serialises to bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
         let n = self.positions.len();
-        let mut out = Vec::with_capacity(8 + 8 + 8 * (6 + OUTPUT_VALUES + 3 * n));
+        let mut out = Vec::with_capacity(8 + 8 + 8 * (INPUT_VALUES + OUTPUT_VALUES + 3 * n));
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&(n as u64).to_le_bytes());
         let mut put = |v: f64| out.extend_from_slice(&v.to_le_bytes());
         put(if self.converged { 1.0 } else { 0.0 });
         let i = &self.inputs;
-        for v in [i.flow.x, i.flow.y, i.flow.z, i.opening_a, i.opening_b] {
+        for v in [
+            i.flow.x,
+            i.flow.y,
+            i.flow.z,
+            i.opening_a,
+            i.opening_b,
+            i.blocked_meshes,
+        ] {
             put(v);
         }
         let o = self
@@ -91,7 +101,7 @@ impl SceneState {
                 expected: nodes,
             });
         }
-        let expected = 16 + 8 * (6 + OUTPUT_VALUES + 3 * n);
+        let expected = 16 + 8 * (INPUT_VALUES + OUTPUT_VALUES + 3 * n);
         if bytes.len() != expected {
             return Err(StateError::Corrupt(format!(
                 "{} bytes, expected {expected}",
@@ -109,11 +119,12 @@ impl SceneState {
             flow: Vector3::new(values[1], values[2], values[3]),
             opening_a: values[4],
             opening_b: values[5],
+            blocked_meshes: values[6],
         };
         inputs
             .validate()
             .map_err(|e| StateError::Corrupt(e.to_string()))?;
-        let o = &values[6..6 + OUTPUT_VALUES];
+        let o = &values[INPUT_VALUES..INPUT_VALUES + OUTPUT_VALUES];
         let outputs = Outputs {
             codend: Vector3::new(o[0], o[1], o[2]),
             opening_force: Vector3::new(o[3], o[4], o[5]),
@@ -125,8 +136,9 @@ impl SceneState {
             length: o[13],
             max_radius: o[14],
             residual: o[15],
+            catch_front_radius: o[16],
         };
-        let positions = values[6 + OUTPUT_VALUES..]
+        let positions = values[INPUT_VALUES + OUTPUT_VALUES..]
             .chunks_exact(3)
             .map(|c| Vector3::new(c[0], c[1], c[2]))
             .collect();
@@ -157,6 +169,6 @@ fn output_values(o: &Outputs) -> [f64; OUTPUT_VALUES] {
         o.length,
         o.max_radius,
         o.residual,
-        0.0, // reserved
+        o.catch_front_radius,
     ]
 }

@@ -5,16 +5,23 @@
 //! Stopping rule: the problem's stationarity measure of the gradient ([`Objective::residual`],
 //! for nets the largest nodal residual force in N) at or below the tolerance, with an
 //! iteration cap. Every result says why it stopped and counts the evaluations.
+//!
+//! For systems that are not gradients (loads that follow the net) there is an inexact
+//! Newton–Krylov solver ([`NewtonKrylov`] over [`NonlinearSystem`], GMRES inside).
 
 mod cg;
 mod cholesky;
+mod gmres;
 mod line_search;
 mod newton;
+mod newton_krylov;
 
 pub use cg::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
 pub use cholesky::{CholeskyError, SparseCholesky};
+pub use gmres::{Gmres, GmresReport, LinearOperator};
 pub use line_search::LineSearchParams;
 pub use newton::{Newton, NewtonParams};
+pub use newton_krylov::{NewtonKrylov, NewtonKrylovParams, NonlinearSystem};
 
 use std::fmt;
 
@@ -64,6 +71,9 @@ pub enum Termination {
     FactorisationFailed,
     /// A NaN or infinity appeared in the value or gradient.
     NonFinite,
+    /// Set by callers that iterate on the problem itself (the scene's loads that follow the
+    /// net): that outer iteration stopped reducing the residual or hit its cap.
+    LoadsNotSettling,
 }
 
 impl Termination {
@@ -82,6 +92,7 @@ impl fmt::Display for Termination {
             Termination::LineSearchFailed => "line search found no decrease",
             Termination::FactorisationFailed => "Hessian factorisation failed",
             Termination::NonFinite => "non-finite value or gradient",
+            Termination::LoadsNotSettling => "the loads that follow the net did not settle",
         })
     }
 }

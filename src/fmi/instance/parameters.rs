@@ -29,15 +29,18 @@ impl Instance {
             ),
             opening_a: self.real(Input::OpeningA.index()),
             opening_b: self.real(Input::OpeningB.index()),
+            blocked_meshes: self.real(Input::CatchBlockedMeshes.index()),
         }
     }
 
-    /// The scene configuration of the current parameters, with the opening `(a, b)` and the
-    /// flow given; and the folder a relative net file resolves against.
+    /// The scene configuration of the current parameters, with the opening `(a, b)`, the
+    /// flow and the blocked catch meshes given; and the folder a relative net file resolves
+    /// against.
     pub(super) fn scene_config(
         &self,
         opening: (f64, f64),
         flow: Vector3<f64>,
+        blocked_meshes: f64,
     ) -> Result<(SceneConfig, Option<PathBuf>), String> {
         use Parameter as P;
         let p = |x: P| self.real(x.index());
@@ -96,7 +99,13 @@ impl Instance {
                 lift_per_knot: p(P::LoadsLiftPerKnot),
                 reference_speed: p(P::LoadsReferenceSpeed),
             },
-            other => return Err(format!("loads.model = {other}; it must be 1 or 2")),
+            3 => LoadModel::Morison {
+                water_density: p(P::WaterDensity),
+                twine_diameter: p(P::TwineDiameter),
+                normal_coefficient: p(P::LoadsNormalCoefficient),
+                tangential_coefficient: p(P::LoadsTangentialCoefficient),
+            },
+            other => return Err(format!("loads.model = {other}; it must be 1, 2 or 3")),
         };
         let method = match self.integer(P::SolverMethod.index()) {
             1 => Method::Newton,
@@ -111,11 +120,18 @@ impl Instance {
             },
             loads,
             flow: [flow.x, flow.y, flow.z],
+            catch: CatchSettings {
+                blocked_meshes,
+                pressure_coefficient: p(P::CatchPressureCoefficient),
+                water_density: p(P::WaterDensity),
+            },
             solver: SolverSettings {
                 method,
                 tolerance: p(P::SolverTolerance),
                 max_iterations: count(P::SolverMaxIterations),
                 max_continuation_depth: count(P::SolverMaxContinuationDepth),
+                max_load_updates: count(P::SolverMaxLoadUpdates),
+                ..Default::default()
             },
         };
         Ok((config, base))

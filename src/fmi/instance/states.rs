@@ -64,7 +64,8 @@ impl Instance {
     /// A scene for the current parameters holding the saved equilibrium.
     pub(super) fn rebuild(&self, saved: &SavedScene) -> Result<Built, String> {
         let flow = saved.state.inputs.flow;
-        let (config, base) = self.scene_config(saved.opening, flow)?;
+        let (config, base) =
+            self.scene_config(saved.opening, flow, saved.state.inputs.blocked_meshes)?;
         let mut scene = Scene::unsolved(&config, base.as_deref())
             .map_err(|e| format!("the state's net cannot be built: {e}"))?;
         scene

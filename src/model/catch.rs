@@ -1,0 +1,309 @@
+//! The catch: a uniform pressure `p` (Pa) on the rear of a generated cod-end, pushing the
+//! netting outwards. Each loaded netting element (a diamond of four knots, or a half-diamond
+//! triangle at the catch front) gets `p · w · A`, with `A = ½ Σ_j x_j × x_{j+1}` its vector area
+//! over its knots in cyclic order, shared equally among its knots; `w` is the element's weight.
+//!
+//! With `n` blocked meshes (counted from the cod-end) the catch front is knot row `R = 2(M − n)`:
+//! the loaded netting is every diamond whose top knot is in a row ≥ R, plus the rear halves of
+//! the diamonds whose top is in row R − 1 (triangles between rows R and R + 1). That surface is
+//! bounded by the polygon of row R and closed at the cod-end node, so the pressure's resultant
+//! is exactly `p` times the vector area of that polygon: `p π r²` along the axis for a circular
+//! front of radius r (O'Neill's membrane result, discretely). A fractional `n` blends the loads
+//! of ⌊n⌋ and ⌈n⌉ meshes linearly, so the loads are continuous in the input.
+
+use crate::net::Codend;
+use nalgebra::Vector3;
+
+/// One loaded element: up to four knots in cyclic order, and its weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Element {
+    knots: [usize; 4],
+    /// 3 (triangle) or 4 (diamond).
+    count: usize,
+    weight: f64,
+}
+
+/// The catch region of one cod-end at one number of blocked meshes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CatchRegion {
+    /// Blocked meshes, as given.
+    blocked_meshes: f64,
+    elements: Vec<Element>,
+    /// Knot rows of the catch front for ⌊n⌋ and ⌈n⌉ meshes and the weight of the second.
+    front_rows: (usize, usize, f64),
+    meshes_around: usize,
+    codend_node: usize,
+    /// +1 or −1: the cyclic order that makes the area vectors point outwards.
+    orientation: f64,
+}
+
+impl CatchRegion {
+    /// The region of `blocked_meshes` meshes of `codend` (0 ≤ n ≤ M, finite).
+    pub fn new(codend: &Codend, blocked_meshes: f64) -> Result<Self, String> {
+        let meshes = codend.spec.meshes_along as f64;
+        if !(blocked_meshes.is_finite() && (0.0..=meshes).contains(&blocked_meshes)) {
+            return Err(format!(
+                "catch.blockedMeshes = {blocked_meshes}; it must be finite, >= 0 and at most \
+                 the net's {meshes} meshes along"
+            ));
+        }
+        let n = codend.spec.meshes_around;
+        let rows = codend.spec.rows();
+        let whole = blocked_meshes.floor();
+        let fraction = blocked_meshes - whole;
+        let front = |m: f64| rows - 2 * (m as usize);
+        let (near, far) = (front(whole), front(blocked_meshes.ceil()));
+        let mut region = CatchRegion {
+            blocked_meshes,
+            elements: Vec::new(),
+            front_rows: (near, far, fraction),
+            meshes_around: n,
+            codend_node: codend.codend_node,
+            orientation: 1.0,
+        };
+        let knot = |r: usize, c: usize| {
+            if r >= rows {
+                codend.codend_node
+            } else {
+                r * n + c % n
+            }
+        };
+        // The region of m whole meshes with weight w: front triangles and the diamonds behind.
+        let mut add_region = |front_row: usize, w: f64| {
+            if w == 0.0 || front_row >= rows {
+                return;
+            }
+            for c in 0..n {
+                region.elements.push(Element {
+                    knots: [
+                        knot(front_row, c),
+                        knot(front_row + 1, c + 1),
+                        knot(front_row, c + 1),
+                        0,
+                    ],
+                    count: 3,
+                    weight: w,
+                });
+            }
+            for r in front_row..rows - 1 {
+                for c in 0..n {
+                    region.elements.push(Element {
+                        knots: [
+                            knot(r, c),
+                            knot(r + 1, c),
+                            knot(r + 2, c + 1),
+                            knot(r + 1, c + 1),
+                        ],
+                        count: 4,
+                        weight: w,
+                    });
+                }
+            }
+        };
+        add_region(near, 1.0 - fraction);
+        if fraction > 0.0 {
+            add_region(far, fraction);
+        }
+        // Outwards on the initial cone (narrowing downstream) means a resultant along +x.
+        let mut total = vec![Vector3::zeros(); codend.net.nodes.len()];
+        region.add_loads(&codend.net.nodes, 1.0, &mut total);
+        if total.iter().map(|f| f.x).sum::<f64>() < 0.0 {
+            region.orientation = -1.0;
+        }
+        Ok(region)
+    }
+
+    /// Blocked meshes of this region.
+    pub fn blocked_meshes(&self) -> f64 {
+        self.blocked_meshes
+    }
+
+    /// Whether the region loads nothing (no blocked meshes).
+    pub fn is_empty(&self) -> bool {
+        self.elements.is_empty()
+    }
+
+    /// Adds the pressure loads `p · w · A / count` to every knot of every element at `positions`
+    /// (m), with `pressure` in Pa; fixed knots included (the caller zeroes reactions).
+    pub fn add_loads(&self, positions: &[Vector3<f64>], pressure: f64, out: &mut [Vector3<f64>]) {
+        for e in &self.elements {
+            let knots = &e.knots[..e.count];
+            let mut area = Vector3::zeros();
+            for j in 0..e.count {
+                area += positions[knots[j]].cross(&positions[knots[(j + 1) % e.count]]);
+            }
+            let share = area * (0.5 * self.orientation * pressure * e.weight / e.count as f64);
+            for &k in knots {
+                out[k] += share;
+            }
+        }
+    }
+
+    /// Adds `(∂f/∂x) v` of the pressure loads to `out`: `∂A/∂x_i · v_i = ½ (x_{i−1} − x_{i+1}) × v_i`.
+    /// `v` per node (m); entries of fixed knots must be zero.
+    pub fn add_jacobian_product(
+        &self,
+        positions: &[Vector3<f64>],
+        pressure: f64,
+        v: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        for e in &self.elements {
+            let m = e.count;
+            let knots = &e.knots[..m];
+            let mut d_area = Vector3::zeros();
+            for j in 0..m {
+                let before = positions[knots[(j + m - 1) % m]];
+                let after = positions[knots[(j + 1) % m]];
+                d_area += (before - after).cross(&v[knots[j]]);
+            }
+            let share = d_area * (0.5 * self.orientation * pressure * e.weight / m as f64);
+            for &k in knots {
+                out[k] += share;
+            }
+        }
+    }
+
+    /// Mean distance from the x axis of the catch-front knots at `positions`, m (blended between
+    /// the fronts of ⌊n⌋ and ⌈n⌉ meshes like the loads); 0 without a catch.
+    pub fn front_radius(&self, positions: &[Vector3<f64>]) -> f64 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        let row_radius = |r: usize| {
+            let radius = |p: &Vector3<f64>| p.y.hypot(p.z);
+            let first = r * self.meshes_around;
+            if first >= self.codend_node {
+                return radius(&positions[self.codend_node]);
+            }
+            positions[first..first + self.meshes_around]
+                .iter()
+                .map(radius)
+                .sum::<f64>()
+                / self.meshes_around as f64
+        };
+        let (near, far, fraction) = self.front_rows;
+        let near_radius = row_radius(near);
+        if fraction > 0.0 {
+            near_radius * (1.0 - fraction) + row_radius(far) * fraction
+        } else {
+            near_radius
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::{CodendSpec, Opening};
+
+    fn codend() -> Codend {
+        let spec = CodendSpec {
+            meshes_around: 12,
+            meshes_along: 6,
+            mesh_side: 0.2,
+        };
+        Codend::new(spec, Opening::Ellipse { a: 0.5, b: 0.4 }).unwrap()
+    }
+
+    /// Deterministic perturbation of every knot by up to 3 cm.
+    fn perturbed(nodes: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let t = i as f64;
+                p + Vector3::new((t * 1.3).sin(), (t * 2.1).cos(), (t * 0.7).sin()) * 0.03
+            })
+            .collect()
+    }
+
+    fn resultant(region: &CatchRegion, positions: &[Vector3<f64>], p: f64) -> Vector3<f64> {
+        let mut out = vec![Vector3::zeros(); positions.len()];
+        region.add_loads(positions, p, &mut out);
+        out.iter().sum()
+    }
+
+    /// `½ Σ x_c × x_{c+1}` over the knots of row `r`, m².
+    fn polygon_area(positions: &[Vector3<f64>], n: usize, r: usize) -> Vector3<f64> {
+        (0..n)
+            .map(|c| positions[r * n + c].cross(&positions[r * n + (c + 1) % n]) * 0.5)
+            .sum()
+    }
+
+    #[test]
+    fn resultant_is_the_pressure_times_the_front_polygon_area_for_any_shape() {
+        let codend = codend();
+        let n = codend.spec.meshes_around;
+        let shapes = [codend.net.nodes.clone(), perturbed(&codend.net.nodes)];
+        for blocked in [1.0, 2.0, 4.0, 6.0] {
+            let region = CatchRegion::new(&codend, blocked).unwrap();
+            let front = codend.spec.rows() - 2 * blocked as usize;
+            // The orientation is fixed once, on the cone; the identity holds on any shape
+            // because the loaded surface is bounded by the front polygon alone (traversed in
+            // increasing column, the polygon runs against the surface's orientation).
+            let sign = -region.orientation;
+            for positions in &shapes {
+                let expected = polygon_area(positions, n, front) * (sign * 250.0);
+                let got = resultant(&region, positions, 250.0);
+                // Rounding of sums of ~N·M cross products of O(1 m²) terms times 250 Pa.
+                assert!(
+                    (got - expected).norm() < 1e-9,
+                    "{blocked}: {got} vs {expected}"
+                );
+            }
+            assert!(resultant(&region, &codend.net.nodes, 250.0).x > 0.0);
+        }
+    }
+
+    #[test]
+    fn fractional_meshes_blend_the_neighbouring_whole_ones() {
+        let codend = codend();
+        let positions = perturbed(&codend.net.nodes);
+        let loads = |m: f64| {
+            let mut out = vec![Vector3::zeros(); positions.len()];
+            CatchRegion::new(&codend, m)
+                .unwrap()
+                .add_loads(&positions, 100.0, &mut out);
+            out
+        };
+        let (two, three, blend) = (loads(2.0), loads(3.0), loads(2.25));
+        for i in 0..positions.len() {
+            let expected = two[i] * 0.75 + three[i] * 0.25;
+            // Linear blend of the same element sums: rounding only.
+            assert!((blend[i] - expected).norm() < 1e-12, "knot {i}");
+        }
+        assert!(CatchRegion::new(&codend, 0.0).unwrap().is_empty());
+        assert!(CatchRegion::new(&codend, 6.5).is_err());
+        assert!(CatchRegion::new(&codend, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn jacobian_product_matches_central_differences() {
+        let codend = codend();
+        let positions = perturbed(&codend.net.nodes);
+        let region = CatchRegion::new(&codend, 3.5).unwrap();
+        let v: Vec<Vector3<f64>> = (0..positions.len())
+            .map(|i| {
+                let t = i as f64;
+                Vector3::new((t * 0.3).cos(), (t * 1.7).sin(), (t * 2.9).cos())
+            })
+            .collect();
+        let mut jv = vec![Vector3::zeros(); positions.len()];
+        region.add_jacobian_product(&positions, 300.0, &v, &mut jv);
+        let h = 1e-6;
+        let shifted = |s: f64| {
+            let x: Vec<Vector3<f64>> = positions.iter().zip(&v).map(|(p, d)| p + d * s).collect();
+            let mut out = vec![Vector3::zeros(); x.len()];
+            region.add_loads(&x, 300.0, &mut out);
+            out
+        };
+        let (plus, minus) = (shifted(h), shifted(-h));
+        for i in 0..positions.len() {
+            let fd = (plus[i] - minus[i]) / (2.0 * h);
+            // The loads are quadratic in x: central differences are exact up to rounding
+            // (~1e-16 · 10 N / 1e-6).
+            assert!((jv[i] - fd).norm() < 1e-7, "knot {i}: {} vs {fd}", jv[i]);
+        }
+    }
+}

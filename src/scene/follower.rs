@@ -1,0 +1,355 @@
+//! The equilibrium of a scene: one energy minimisation under dead loads, or — when the loads
+//! follow the net (Morison drag, the catch) and the equilibrium is no energy minimum — the
+//! residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of two methods:
+//!
+//! - [`FollowerMethod::NewtonKrylov`] (default): inexact Newton on `R` with the non-symmetric
+//!   Jacobian `J = H_el − ∂f/∂x`, GMRES preconditioned by the Cholesky factor of the elastic
+//!   Hessian `H_el`. Quadratic-ish convergence: the load Jacobian is *not* small beside the
+//!   net's sideways stiffness (both scale with U²), so the fixed point below contracts slowly.
+//!   When its line search fails (far from equilibrium) one fixed-point update is made first.
+//! - [`FollowerMethod::Picard`]: freeze the loads at the current shape, minimise the energy
+//!   under them (warm, to a tolerance relative to the current residual), re-evaluate, repeat.
+//!   Kept as the simple, robust baseline of the benchmark.
+//!
+//! Both stop on the *true* residual — elastic forces minus the loads at the same shape.
+
+use super::config::FollowerMethod;
+use super::geometry::NetGeometry;
+use super::loads::SceneLoads;
+use super::{nodal_residual, Inputs, Scene, SceneError, SolveReport};
+use crate::model::TotalEnergy;
+use crate::solver::{
+    NewtonKrylov, NewtonKrylovParams, NonlinearSystem, Progress, Report, SparseCholesky,
+    Termination,
+};
+use nalgebra::Vector3;
+
+/// Inner tolerance of a fixed-point update: this fraction of the current true residual (an
+/// inexact update: solving the frozen-load problem further than the loads are right is waste).
+const INNER_FORCING: f64 = 0.1;
+
+/// An update must cut the true residual at least this much, or it counts as stalling.
+const STALL_RATIO: f64 = 0.9;
+
+/// Updates in a row that may stall before the solve gives up (then continuation halves the
+/// input change).
+const MAX_STALLS: usize = 3;
+
+/// A Newton–Krylov step damped below this fraction hands over to a fixed-point update: far
+/// from the equilibrium the energy minimisation under frozen loads moves much further.
+const NEWTON_MIN_STEP: f64 = 0.25;
+
+/// The Newton–Krylov workspace of a scene whose loads follow the net (built on first use).
+pub(crate) struct FollowerWorkspace {
+    cholesky: SparseCholesky,
+    /// The elastic Hessian with the slack-twine regularisation (factorised: the preconditioner).
+    hessian: Vec<f64>,
+    /// The elastic Hessian without it (in the Jacobian products: Newton's convergence needs
+    /// the true Jacobian; the regularisation would make it linear where twines are slack).
+    exact_hessian: Vec<f64>,
+    newton: NewtonKrylov,
+}
+
+impl FollowerWorkspace {
+    fn new(energy: &TotalEnergy) -> Result<Self, SceneError> {
+        let p = energy.pattern();
+        let cholesky = SparseCholesky::with_blocks(p.dim, &p.col_ptr, &p.row_idx, 3)
+            .map_err(|e| SceneError::Config(format!("Hessian analysis failed: {e}")))?;
+        Ok(FollowerWorkspace {
+            cholesky,
+            hessian: vec![0.0; p.row_idx.len()],
+            exact_hessian: vec![0.0; p.row_idx.len()],
+            newton: NewtonKrylov::new(p.dim),
+        })
+    }
+}
+
+/// `R(z)` of the scene in displacements `z` from the energy's reference, with its Jacobian.
+struct Equilibrium<'a> {
+    energy: &'a mut TotalEnergy,
+    loads: &'a mut SceneLoads,
+    geometry: &'a NetGeometry,
+    inputs: &'a Inputs,
+    workspace: &'a mut FollowerWorkspace,
+    positions: Vec<Vector3<f64>>,
+    node_loads: Vec<Vector3<f64>>,
+    /// Positions where the Jacobian was last formed.
+    linearised_at: Vec<Vector3<f64>>,
+    direction: Vec<Vector3<f64>>,
+    load_change: Vec<Vector3<f64>>,
+    load_evaluations: usize,
+    error: Option<SceneError>,
+}
+
+impl NonlinearSystem for Equilibrium<'_> {
+    fn dim(&self) -> usize {
+        self.energy.dim()
+    }
+
+    fn residual(&mut self, z: &[f64], r: &mut [f64]) {
+        self.energy.positions(z, &mut self.positions);
+        self.load_evaluations += 1;
+        if let Err(e) = self.loads.at(
+            self.geometry,
+            &self.positions,
+            self.inputs,
+            &mut self.node_loads,
+        ) {
+            self.error = Some(e);
+            r.iter_mut().for_each(|v| *v = f64::NAN);
+            return;
+        }
+        self.energy.set_loads(&self.node_loads);
+        self.energy.value_gradient(z, r);
+    }
+
+    fn measure(&self, r: &[f64]) -> f64 {
+        TotalEnergy::max_nodal_force(r)
+    }
+
+    fn linearise(&mut self, z: &[f64]) -> Result<(), String> {
+        let w = &mut *self.workspace;
+        let scale = self.energy.slack_scale();
+        self.energy.set_slack_scale(0.0);
+        self.energy.hessian_values(z, &mut w.exact_hessian);
+        self.energy.set_slack_scale(scale);
+        self.energy.hessian_values(z, &mut w.hessian);
+        self.energy.positions(z, &mut self.linearised_at);
+        if w.cholesky.factorise(&w.hessian).is_ok() {
+            return Ok(());
+        }
+        // Singular where twines are slack: a growing diagonal shift (a preconditioner only;
+        // the Jacobian products stay exact).
+        let largest = w
+            .cholesky
+            .diagonal_positions()
+            .iter()
+            .map(|&k| w.hessian[k].abs())
+            .fold(0.0, f64::max);
+        let mut shift = 1e-10 * largest.max(f64::MIN_POSITIVE);
+        let diagonal = w.cholesky.diagonal_positions().to_vec();
+        for _ in 0..12 {
+            let mut shifted = w.hessian.clone();
+            for &k in &diagonal {
+                shifted[k] += shift;
+            }
+            if w.cholesky.factorise(&shifted).is_ok() {
+                return Ok(());
+            }
+            shift *= 100.0;
+        }
+        Err("the elastic Hessian could not be factorised".into())
+    }
+
+    fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
+        // Elastic part: the symmetric Hessian from its lower triangle.
+        let pattern = self.energy.pattern();
+        let h = &self.workspace.exact_hessian;
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for j in 0..pattern.dim {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                out[i] += h[k] * v[j];
+                if i != j {
+                    out[j] += h[k] * v[i];
+                }
+            }
+        }
+        // Minus the loads' derivative.
+        self.direction
+            .iter_mut()
+            .for_each(|d| *d = Vector3::zeros());
+        self.load_change
+            .iter_mut()
+            .for_each(|d| *d = Vector3::zeros());
+        for (f, &node) in self.energy.free_nodes().iter().enumerate() {
+            self.direction[node] = Vector3::new(v[3 * f], v[3 * f + 1], v[3 * f + 2]);
+        }
+        if let Err(e) = self.loads.add_jacobian_product(
+            self.geometry,
+            &self.linearised_at,
+            self.inputs,
+            &self.direction,
+            &mut self.load_change,
+        ) {
+            self.error = Some(e);
+        }
+        for (f, &node) in self.energy.free_nodes().iter().enumerate() {
+            let d = self.load_change[node];
+            out[3 * f] -= d.x;
+            out[3 * f + 1] -= d.y;
+            out[3 * f + 2] -= d.z;
+        }
+    }
+
+    fn precondition(&mut self, v: &mut [f64]) {
+        self.workspace.cholesky.solve_in_place(v);
+    }
+}
+
+impl Scene {
+    /// The equilibrium at `target` from the guess in `self.candidate` (positions, m). On
+    /// success `self.candidate` holds the equilibrium.
+    pub(super) fn settle(
+        &mut self,
+        target: &Inputs,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<(), SceneError> {
+        self.loads.at(
+            &self.geometry,
+            &self.candidate,
+            target,
+            &mut self.node_loads,
+        )?;
+        if !self.loads.follow_the_net(target) {
+            self.freeze_loads_and_minimise(self.settings.tolerance, total, progress)?;
+            return Ok(());
+        }
+        let mut residual = self.true_residual();
+        if residual <= self.settings.tolerance {
+            return Ok(());
+        }
+        let mut stalls = 0;
+        loop {
+            if self.settings.follower_method == FollowerMethod::NewtonKrylov {
+                match self.newton_krylov(target, total, progress)? {
+                    Termination::Converged => return Ok(()),
+                    Termination::NonFinite => {
+                        total.termination = Termination::NonFinite;
+                        return Err(SceneError::NotConverged(*total));
+                    }
+                    // Far from the equilibrium: one fixed-point update, then Newton again.
+                    _ => {}
+                }
+                residual = self.true_residual();
+            }
+            let inner = (INNER_FORCING * residual).max(self.settings.tolerance);
+            self.freeze_loads_and_minimise(inner, total, progress)?;
+            self.loads.at(
+                &self.geometry,
+                &self.candidate,
+                target,
+                &mut self.node_loads,
+            )?;
+            total.load_updates += 1;
+            let updated = self.true_residual();
+            total.residual = updated;
+            if !updated.is_finite() {
+                total.termination = Termination::NonFinite;
+                return Err(SceneError::NotConverged(*total));
+            }
+            if updated <= self.settings.tolerance {
+                return Ok(());
+            }
+            stalls = if updated > STALL_RATIO * residual {
+                stalls + 1
+            } else {
+                0
+            };
+            if stalls >= MAX_STALLS || total.load_updates >= self.settings.max_load_updates {
+                total.termination = Termination::LoadsNotSettling;
+                return Err(SceneError::NotConverged(*total));
+            }
+            residual = updated;
+        }
+    }
+
+    /// Largest nodal force of `self.candidate` under `self.node_loads`, N.
+    fn true_residual(&self) -> f64 {
+        nodal_residual(
+            self.geometry.net(),
+            self.energy.law(),
+            &self.candidate,
+            &self.node_loads,
+        )
+    }
+
+    /// Minimises the energy with the loads frozen at `self.node_loads` from `self.candidate`
+    /// to `tolerance` (N); `self.candidate` becomes the minimiser.
+    fn freeze_loads_and_minimise(
+        &mut self,
+        tolerance: f64,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<(), SceneError> {
+        self.energy.set_reference(&self.candidate);
+        self.energy.set_loads(&self.node_loads);
+        self.unknowns.clear();
+        self.unknowns.resize(self.energy.dim(), 0.0);
+        let report = self.minimise(tolerance, progress)?;
+        add_to(total, &report);
+        if !report.termination.converged() {
+            return Err(SceneError::NotConverged(*total));
+        }
+        self.energy.positions(&self.unknowns, &mut self.candidate);
+        Ok(())
+    }
+
+    /// Newton–Krylov on the true residual from `self.candidate`; `self.candidate` becomes the
+    /// last accepted point. Returns how it stopped; `self.node_loads` are the loads there.
+    fn newton_krylov(
+        &mut self,
+        target: &Inputs,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Termination, SceneError> {
+        if self.follower.is_none() {
+            self.follower = Some(FollowerWorkspace::new(&self.energy)?);
+        }
+        self.energy.set_reference(&self.candidate);
+        self.unknowns.clear();
+        self.unknowns.resize(self.energy.dim(), 0.0);
+        let n = self.candidate.len();
+        let params = NewtonKrylovParams {
+            tolerance: self.settings.tolerance,
+            max_iterations: self.settings.max_iterations,
+            min_step: NEWTON_MIN_STEP,
+            ..Default::default()
+        };
+        let mut system = Equilibrium {
+            energy: &mut self.energy,
+            loads: &mut self.loads,
+            geometry: &self.geometry,
+            inputs: target,
+            workspace: self.follower.as_mut().expect("built above"),
+            positions: Vec::with_capacity(n),
+            node_loads: vec![Vector3::zeros(); n],
+            linearised_at: Vec::with_capacity(n),
+            direction: vec![Vector3::zeros(); n],
+            load_change: vec![Vector3::zeros(); n],
+            load_evaluations: 0,
+            error: None,
+        };
+        let mut newton = std::mem::replace(&mut system.workspace.newton, NewtonKrylov::new(0));
+        let report = newton.solve(&mut system, &mut self.unknowns, &params, |p| progress(p));
+        let (evaluations, error) = (system.load_evaluations, system.error.take());
+        self.follower.as_mut().expect("built above").newton = newton;
+        if let Some(e) = error {
+            return Err(e);
+        }
+        add_to(total, &report);
+        total.load_updates += evaluations;
+        self.energy.positions(&self.unknowns, &mut self.candidate);
+        self.loads.at(
+            &self.geometry,
+            &self.candidate,
+            target,
+            &mut self.node_loads,
+        )?;
+        if report.termination.converged() {
+            // The solver's measure is this residual, recomputed from absolute positions.
+            total.residual = self.true_residual();
+        }
+        Ok(report.termination)
+    }
+}
+
+/// Adds a solver report's counts to the step's report.
+fn add_to(total: &mut SolveReport, report: &Report) {
+    total.iterations += report.iterations;
+    total.residual = report.residual;
+    total.termination = report.termination;
+    total.factorisations += report.evaluations.factorisations;
+    total.gradients += report.evaluations.gradients;
+}

@@ -1,0 +1,223 @@
+//! Restarted GMRES with right preconditioning, for the non-symmetric Newton systems of loads
+//! that follow the net. Matrix-free: the caller gives `A v` and `M⁻¹ v`.
+//!
+//! Right preconditioning (`A M⁻¹ y = b`, `x = M⁻¹ y`) keeps the residual GMRES minimises the
+//! true one, so its stopping test `‖b − A x‖₂ ≤ rtol ‖b‖₂` means what it says.
+
+/// The operator and preconditioner of a linear system.
+pub trait LinearOperator {
+    /// `out = A v`.
+    fn apply(&mut self, v: &[f64], out: &mut [f64]);
+    /// `v ← M⁻¹ v`.
+    fn precondition(&mut self, v: &mut [f64]);
+}
+
+/// Outcome of a GMRES solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GmresReport {
+    /// Matrix–vector products (= preconditioner applications) done.
+    pub products: usize,
+    /// `‖b − A x‖₂ / ‖b‖₂` reached (GMRES's own estimate).
+    pub relative_residual: f64,
+    pub converged: bool,
+}
+
+/// Workspace of restarted GMRES(m) for one dimension.
+pub struct Gmres {
+    restart: usize,
+    /// Krylov basis, `restart + 1` vectors.
+    basis: Vec<Vec<f64>>,
+    /// Hessenberg matrix, column-major `(restart + 1) × restart`.
+    hessenberg: Vec<f64>,
+    cosines: Vec<f64>,
+    sines: Vec<f64>,
+    rhs: Vec<f64>,
+    work: Vec<f64>,
+    preconditioned: Vec<f64>,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+impl Gmres {
+    /// Workspace for `dim` unknowns and `restart` Krylov vectors per cycle.
+    pub fn new(dim: usize, restart: usize) -> Self {
+        let restart = restart.max(1);
+        Gmres {
+            restart,
+            basis: vec![vec![0.0; dim]; restart + 1],
+            hessenberg: vec![0.0; (restart + 1) * restart],
+            cosines: vec![0.0; restart],
+            sines: vec![0.0; restart],
+            rhs: vec![0.0; restart + 1],
+            work: vec![0.0; dim],
+            preconditioned: vec![0.0; dim],
+        }
+    }
+
+    /// Solves `A x = b` from `x = 0` to `‖b − A x‖₂ ≤ rtol ‖b‖₂`, at most `max_products`
+    /// products. `x` holds the best iterate on return, converged or not.
+    pub fn solve<A: LinearOperator>(
+        &mut self,
+        a: &mut A,
+        b: &[f64],
+        x: &mut [f64],
+        rtol: f64,
+        max_products: usize,
+    ) -> GmresReport {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        let b_norm = norm(b);
+        let mut report = GmresReport {
+            products: 0,
+            relative_residual: 0.0,
+            converged: true,
+        };
+        if b_norm == 0.0 {
+            return report;
+        }
+        let m = self.restart;
+        let h = |i: usize, j: usize| i + j * (m + 1);
+        // r0 = b (x = 0); after a restart r = b − A x.
+        self.basis[0].copy_from_slice(b);
+        loop {
+            let beta = norm(&self.basis[0]);
+            report.relative_residual = beta / b_norm;
+            if report.relative_residual <= rtol {
+                return report;
+            }
+            if report.products >= max_products || !beta.is_finite() {
+                report.converged = false;
+                return report;
+            }
+            self.basis[0].iter_mut().for_each(|v| *v /= beta);
+            self.rhs.iter_mut().for_each(|v| *v = 0.0);
+            self.rhs[0] = beta;
+            let mut k = 0;
+            while k < m && report.products < max_products {
+                // w = A M⁻¹ v_k
+                self.preconditioned.copy_from_slice(&self.basis[k]);
+                a.precondition(&mut self.preconditioned);
+                a.apply(&self.preconditioned, &mut self.work);
+                report.products += 1;
+                for i in 0..=k {
+                    let hik = dot(&self.work, &self.basis[i]);
+                    self.hessenberg[h(i, k)] = hik;
+                    for (w, v) in self.work.iter_mut().zip(&self.basis[i]) {
+                        *w -= hik * v;
+                    }
+                }
+                let next = norm(&self.work);
+                self.hessenberg[h(k + 1, k)] = next;
+                if next > 0.0 {
+                    let (head, tail) = self.basis.split_at_mut(k + 1);
+                    let _ = head;
+                    for (v, w) in tail[0].iter_mut().zip(&self.work) {
+                        *v = w / next;
+                    }
+                }
+                // Apply the previous rotations to the new column, then make a new one.
+                for i in 0..k {
+                    let (c, s) = (self.cosines[i], self.sines[i]);
+                    let (x0, x1) = (self.hessenberg[h(i, k)], self.hessenberg[h(i + 1, k)]);
+                    self.hessenberg[h(i, k)] = c * x0 + s * x1;
+                    self.hessenberg[h(i + 1, k)] = -s * x0 + c * x1;
+                }
+                let (x0, x1) = (self.hessenberg[h(k, k)], self.hessenberg[h(k + 1, k)]);
+                let r = x0.hypot(x1);
+                let (c, s) = if r == 0.0 {
+                    (1.0, 0.0)
+                } else {
+                    (x0 / r, x1 / r)
+                };
+                self.cosines[k] = c;
+                self.sines[k] = s;
+                self.hessenberg[h(k, k)] = r;
+                self.hessenberg[h(k + 1, k)] = 0.0;
+                self.rhs[k + 1] = -s * self.rhs[k];
+                self.rhs[k] *= c;
+                k += 1;
+                report.relative_residual = self.rhs[k].abs() / b_norm;
+                if report.relative_residual <= rtol || next == 0.0 {
+                    break;
+                }
+            }
+            // y = H⁻¹ g (upper triangular k × k), x += M⁻¹ V y.
+            let mut y = vec![0.0; k];
+            for i in (0..k).rev() {
+                let mut s = self.rhs[i];
+                for (j, yj) in y.iter().enumerate().skip(i + 1) {
+                    s -= self.hessenberg[h(i, j)] * yj;
+                }
+                let d = self.hessenberg[h(i, i)];
+                y[i] = if d != 0.0 { s / d } else { 0.0 };
+            }
+            self.work.iter_mut().for_each(|v| *v = 0.0);
+            for (j, yj) in y.iter().enumerate() {
+                for (w, v) in self.work.iter_mut().zip(&self.basis[j]) {
+                    *w += yj * v;
+                }
+            }
+            a.precondition(&mut self.work);
+            for (xi, w) in x.iter_mut().zip(&self.work) {
+                *xi += w;
+            }
+            if report.relative_residual <= rtol {
+                return report;
+            }
+            // Restart from the true residual r = b − A x.
+            a.apply(x, &mut self.work);
+            report.products += 1;
+            for ((v, bi), w) in self.basis[0].iter_mut().zip(b).zip(&self.work) {
+                *v = bi - w;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small non-symmetric tridiagonal matrix with a Jacobi preconditioner.
+    struct Tridiagonal {
+        n: usize,
+    }
+
+    impl LinearOperator for Tridiagonal {
+        fn apply(&mut self, v: &[f64], out: &mut [f64]) {
+            for i in 0..self.n {
+                let left = if i > 0 { v[i - 1] } else { 0.0 };
+                let right = if i + 1 < self.n { v[i + 1] } else { 0.0 };
+                out[i] = 4.0 * v[i] - 1.5 * left - 0.5 * right;
+            }
+        }
+        fn precondition(&mut self, v: &mut [f64]) {
+            v.iter_mut().for_each(|x| *x /= 4.0);
+        }
+    }
+
+    #[test]
+    fn solves_a_non_symmetric_system_with_restarts() {
+        let n = 50;
+        let mut a = Tridiagonal { n };
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut x = vec![0.0; n];
+        let mut gmres = Gmres::new(n, 5);
+        let report = gmres.solve(&mut a, &b, &mut x, 1e-12, 500);
+        assert!(report.converged, "{report:?}");
+        let mut ax = vec![0.0; n];
+        a.apply(&x, &mut ax);
+        let err = ax
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        // The stopping rule is ‖b − Ax‖₂ ≤ 1e-12 ‖b‖₂ (‖b‖₂ ≈ 5): the max error is below it.
+        assert!(err < 1e-11, "{err}");
+    }
+}
