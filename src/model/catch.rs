@@ -43,7 +43,7 @@ impl CatchRegion {
         let meshes = codend.spec.meshes_along as f64;
         if !(blocked_meshes.is_finite() && (0.0..=meshes).contains(&blocked_meshes)) {
             return Err(format!(
-                "catch.blockedMeshes = {blocked_meshes}; it must be finite, >= 0 and at most \
+                "catch blocked meshes = {blocked_meshes}; it must be finite, >= 0 and at most \
                  the net's {meshes} meshes along"
             ));
         }

@@ -28,8 +28,9 @@ use nalgebra::Vector3;
 /// inexact update: solving the frozen-load problem further than the loads are right is waste).
 const INNER_FORCING: f64 = 0.1;
 
-/// An update must cut the true residual at least this much, or it counts as stalling.
-const STALL_RATIO: f64 = 0.9;
+/// An update must cut the true residual at least this much, or it counts as stalling (the
+/// fixed point contracts slowly where the loads turn with the net: yawed flows, ~0.9).
+const STALL_RATIO: f64 = 0.99;
 
 /// Updates in a row that may stall before the solve gives up (then continuation halves the
 /// input change).
