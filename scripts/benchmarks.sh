@@ -32,7 +32,7 @@ else
 fi
 
 # Build first, so that the timed part below is the benchmarks only.
-cargo bench --no-run --bench cholesky --bench newton_vs_cg --bench work_precision
+cargo bench --no-run --bench cholesky --bench newton_vs_cg --bench work_precision --bench follower_loads
 
 # Stale sections and plots from an earlier run must not end up in the report.
 rm -f target/bench/*.md docs/bench/*.png
@@ -40,7 +40,7 @@ mkdir -p target/bench docs/bench
 
 load=$(cut -d ' ' -f 1-3 /proc/loadavg)
 start=$(date +%s)
-for bench in cholesky newton_vs_cg work_precision; do
+for bench in cholesky newton_vs_cg work_precision follower_loads; do
     echo "== cargo bench --bench $bench ($mode)" >&2
     cargo bench --bench "$bench" >"target/bench/$bench.log"
 done
@@ -70,7 +70,7 @@ command="bash scripts/benchmarks.sh${1:+ $1}"
         echo "- [$(basename "$png" .png)]($png)"
     done
     echo
-    for section in work-precision newton-vs-cg cholesky; do
+    for section in work-precision follower-loads newton-vs-cg cholesky; do
         if [ -s "target/bench/$section.md" ]; then
             cat "target/bench/$section.md"
             echo

@@ -36,9 +36,13 @@ const STALL_RATIO: f64 = 0.99;
 /// input change).
 const MAX_STALLS: usize = 3;
 
-/// A Newton–Krylov step damped below this fraction hands over to a fixed-point update: far
-/// from the equilibrium the energy minimisation under frozen loads moves much further.
-const NEWTON_MIN_STEP: f64 = 0.25;
+/// The fixed point hands over to Newton–Krylov when it has cut the residual by this factor
+/// (or stops contracting).
+const HAND_OVER: f64 = 0.01;
+
+/// Newton–Krylov attempts per solve, and steps per attempt.
+const NEWTON_ATTEMPTS: usize = 2;
+const NEWTON_STEPS: usize = 60;
 
 /// The Newton–Krylov workspace of a scene whose loads follow the net (built on first use).
 pub(crate) struct FollowerWorkspace {
@@ -48,6 +52,8 @@ pub(crate) struct FollowerWorkspace {
     /// The elastic Hessian without it (in the Jacobian products: Newton's convergence needs
     /// the true Jacobian; the regularisation would make it linear where twines are slack).
     exact_hessian: Vec<f64>,
+    /// The pseudo-time term σ D per unknown.
+    scaling: Vec<f64>,
     newton: NewtonKrylov,
 }
 
@@ -60,6 +66,7 @@ impl FollowerWorkspace {
             cholesky,
             hessian: vec![0.0; p.row_idx.len()],
             exact_hessian: vec![0.0; p.row_idx.len()],
+            scaling: Vec::with_capacity(p.dim),
             newton: NewtonKrylov::new(p.dim),
         })
     }
@@ -108,7 +115,7 @@ impl NonlinearSystem for Equilibrium<'_> {
         TotalEnergy::max_nodal_force(r)
     }
 
-    fn linearise(&mut self, z: &[f64]) -> Result<(), String> {
+    fn linearise(&mut self, z: &[f64], shift: f64) -> Result<(), String> {
         let w = &mut *self.workspace;
         let scale = self.energy.slack_scale();
         self.energy.set_slack_scale(0.0);
@@ -116,6 +123,13 @@ impl NonlinearSystem for Equilibrium<'_> {
         self.energy.set_slack_scale(scale);
         self.energy.hessian_values(z, &mut w.hessian);
         self.energy.positions(z, &mut self.linearised_at);
+        // Pseudo-time term σ D with D = I: σ in N/m, against the net's softest (sideways,
+        // ~T/L) stiffness; the diagonal would be the axial k1/l0, far too stiff a scale.
+        w.scaling.clear();
+        w.scaling.resize(self.energy.dim(), shift);
+        for (&k, &d) in w.cholesky.diagonal_positions().iter().zip(&w.scaling) {
+            w.hessian[k] += d;
+        }
         if w.cholesky.factorise(&w.hessian).is_ok() {
             return Ok(());
         }
@@ -143,10 +157,12 @@ impl NonlinearSystem for Equilibrium<'_> {
     }
 
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
-        // Elastic part: the symmetric Hessian from its lower triangle.
+        // Elastic part: the symmetric Hessian from its lower triangle; the pseudo-time term.
         let pattern = self.energy.pattern();
         let h = &self.workspace.exact_hessian;
-        out.iter_mut().for_each(|o| *o = 0.0);
+        for ((o, d), vi) in out.iter_mut().zip(&self.workspace.scaling).zip(v) {
+            *o = d * vi;
+        }
         for j in 0..pattern.dim {
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 let i = pattern.row_idx[k];
@@ -211,19 +227,32 @@ impl Scene {
         if residual <= self.settings.tolerance {
             return Ok(());
         }
+        let newton_krylov = self.settings.follower_method == FollowerMethod::NewtonKrylov;
+        let mut start = residual;
+        let mut attempts = 0;
         let mut stalls = 0;
         loop {
-            if self.settings.follower_method == FollowerMethod::NewtonKrylov {
+            // Newton–Krylov once the fixed point has brought the residual down (or stopped
+            // contracting): far from the equilibrium the frozen-load minimisation moves the
+            // soft modes much further than a Newton step on the non-smooth residual. An
+            // attempt that fails hands back to the fixed point, from where it stopped.
+            if newton_krylov
+                && attempts < NEWTON_ATTEMPTS
+                && (residual <= HAND_OVER * start || stalls > 0)
+            {
                 match self.newton_krylov(target, total, progress)? {
                     Termination::Converged => return Ok(()),
                     Termination::NonFinite => {
                         total.termination = Termination::NonFinite;
                         return Err(SceneError::NotConverged(*total));
                     }
-                    // Far from the equilibrium: one fixed-point update, then Newton again.
-                    _ => {}
+                    _ => {
+                        attempts += 1;
+                        residual = self.true_residual();
+                        start = residual;
+                        stalls = 0;
+                    }
                 }
-                residual = self.true_residual();
             }
             let inner = (INNER_FORCING * residual).max(self.settings.tolerance);
             self.freeze_loads_and_minimise(inner, total, progress)?;
@@ -248,7 +277,9 @@ impl Scene {
             } else {
                 0
             };
-            if stalls >= MAX_STALLS || total.load_updates >= self.settings.max_load_updates {
+            if stalls >= MAX_STALLS + attempts.min(1) * NEWTON_ATTEMPTS
+                || total.load_updates >= self.settings.max_load_updates
+            {
                 total.termination = Termination::LoadsNotSettling;
                 return Err(SceneError::NotConverged(*total));
             }
@@ -304,8 +335,7 @@ impl Scene {
         let n = self.candidate.len();
         let params = NewtonKrylovParams {
             tolerance: self.settings.tolerance,
-            max_iterations: self.settings.max_iterations,
-            min_step: NEWTON_MIN_STEP,
+            max_iterations: self.settings.max_iterations.min(NEWTON_STEPS),
             ..Default::default()
         };
         let mut system = Equilibrium {

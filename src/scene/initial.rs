@@ -182,7 +182,7 @@ pub(crate) fn initial_configuration(
     };
     let params = NewtonParams {
         tolerance: SECTOR_TOLERANCE,
-        max_iterations: 100,
+        max_iterations: 500,
         ..Default::default()
     };
     // Loads that follow the net: a fixed point on the sector problem, the per-row loads

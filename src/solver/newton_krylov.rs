@@ -1,8 +1,12 @@
 //! Inexact Newton for a nonlinear system `R(x) = 0` that is not the gradient of anything (the
-//! equilibrium under loads that follow the net): each step solves `J δ = −R` by GMRES,
-//! preconditioned by whatever the system offers (for nets, the Cholesky factor of the elastic
-//! Hessian), to a relative accuracy `forcing`; a backtracking line search on `‖R‖₂` makes each
-//! step decrease the residual.
+//! equilibrium under loads that follow the net), globalised by pseudo-transient continuation
+//! (Ψtc; Kelley & Keyes 1998): each step solves `(J + σ D) δ = −R` by GMRES, preconditioned
+//! by whatever the system offers (for nets: the Cholesky factor of the regularised elastic
+//! Hessian plus `σ D`), with `D` the system's positive diagonal scaling. The pseudo-time shift
+//! `σ` follows the residual (switched evolution relaxation: `σ ← σ ‖R_new‖/‖R_old‖`), so far
+//! from the solution the steps are short and damped like a gradient flow, and near it `σ → 0`
+//! and the steps are Newton's. A step that makes `‖R‖₂` grow by more than a factor is
+//! rejected and `σ` raised.
 
 use super::gmres::{Gmres, LinearOperator};
 use super::{Evaluations, Progress, Report, Termination};
@@ -15,12 +19,13 @@ pub trait NonlinearSystem {
     fn residual(&mut self, x: &[f64], r: &mut [f64]);
     /// The stopping measure of a residual vector (for nets: the largest nodal force, N).
     fn measure(&self, r: &[f64]) -> f64;
-    /// Linearises at `x`: makes [`NonlinearSystem::jacobian_product`] and
-    /// [`NonlinearSystem::precondition`] refer to `J(x)`. An error stops the solve.
-    fn linearise(&mut self, x: &[f64]) -> Result<(), String>;
-    /// `out = J v`.
+    /// Linearises at `x` with pseudo-time shift `shift` (σ ≥ 0): makes
+    /// [`NonlinearSystem::jacobian_product`] apply `J(x) + σ D` and
+    /// [`NonlinearSystem::precondition`] approximate its inverse. An error stops the solve.
+    fn linearise(&mut self, x: &[f64], shift: f64) -> Result<(), String>;
+    /// `out = (J + σ D) v`.
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]);
-    /// `v ← M⁻¹ v`, with `M ≈ J`.
+    /// `v ← M⁻¹ v`, with `M ≈ J + σ D`.
     fn precondition(&mut self, v: &mut [f64]);
 }
 
@@ -29,29 +34,33 @@ pub trait NonlinearSystem {
 pub struct NewtonKrylovParams {
     /// Stop when `measure(R) ≤ tolerance`.
     pub tolerance: f64,
-    /// Newton steps at most.
+    /// Accepted steps at most.
     pub max_iterations: usize,
     /// GMRES relative tolerance per step (inexact Newton's forcing term).
     pub forcing: f64,
     /// GMRES products per step at most.
     pub max_products: usize,
-    /// Step halvings at most per line search.
-    pub max_backtracks: usize,
-    /// A step shorter than this fraction of the Newton step is taken, and then the solve stops
-    /// with [`Termination::LineSearchFailed`]: the linearisation is poor here, and the caller
-    /// may know a more robust move (the scene: a fixed-point update). 0: never stop for that.
-    pub min_step: f64,
+    /// First pseudo-time shift σ (relative to the scaling `D`); 0 starts as plain Newton.
+    pub initial_shift: f64,
+    /// Below this the shift is set to 0 (Newton's quadratic end game).
+    pub smallest_shift: f64,
+    /// A step is rejected when it multiplies `‖R‖₂` by more than this.
+    pub max_growth: f64,
+    /// Rejected steps in a row at most before the solve gives up.
+    pub max_rejections: usize,
 }
 
 impl Default for NewtonKrylovParams {
     fn default() -> Self {
         NewtonKrylovParams {
             tolerance: 1e-6,
-            max_iterations: 50,
+            max_iterations: 200,
             forcing: 1e-2,
             max_products: 60,
-            max_backtracks: 12,
-            min_step: 0.0,
+            initial_shift: 1.0,
+            smallest_shift: 1e-8,
+            max_growth: 2.0,
+            max_rejections: 12,
         }
     }
 }
@@ -99,7 +108,7 @@ impl NewtonKrylov {
     }
 
     /// Solves from `x` (updated in place to the last accepted point). `progress` is called once
-    /// per Newton step.
+    /// per accepted step (`step` is the shift σ used).
     pub fn solve<S: NonlinearSystem>(
         &mut self,
         system: &mut S,
@@ -112,7 +121,10 @@ impl NewtonKrylov {
         system.residual(x, &mut self.r);
         evaluations.gradients += 1;
         let mut measure = system.measure(&self.r);
+        let mut r_norm = norm(&self.r);
+        let mut shift = params.initial_shift;
         let mut iterations = 0;
+        let mut rejections = 0;
         let finish = |termination, iterations, residual, evaluations| Report {
             termination,
             iterations,
@@ -130,7 +142,7 @@ impl NewtonKrylov {
             if iterations >= params.max_iterations {
                 return finish(Termination::MaxIterations, iterations, measure, evaluations);
             }
-            if system.linearise(x).is_err() {
+            if system.linearise(x, shift).is_err() {
                 return finish(
                     Termination::FactorisationFailed,
                     iterations,
@@ -150,51 +162,45 @@ impl NewtonKrylov {
                 params.max_products,
             );
             self.products += linear.products;
-            // An unconverged GMRES still gives a descent direction for ‖R‖² when its residual
-            // is below ‖R‖ (GMRES never increases it): try it.
-            let r_norm = norm(&self.r);
-            let mut alpha = 1.0;
-            let mut accepted = false;
-            for _ in 0..=params.max_backtracks {
-                for ((t, xi), s) in self.trial.iter_mut().zip(x.iter()).zip(&self.step) {
-                    *t = xi + alpha * s;
-                }
-                system.residual(&self.trial, &mut self.trial_r);
-                evaluations.gradients += 1;
-                let trial_norm = norm(&self.trial_r);
-                // Armijo on ½‖R‖²: the predicted decrease of an exact step is ‖R‖²·α(1 − η).
-                if trial_norm.is_finite() && trial_norm <= (1.0 - 1e-4 * alpha) * r_norm {
-                    accepted = true;
-                    break;
-                }
-                alpha *= 0.5;
+            for ((t, xi), s) in self.trial.iter_mut().zip(x.iter()).zip(&self.step) {
+                *t = xi + s;
             }
-            if !accepted {
-                return finish(
-                    Termination::LineSearchFailed,
-                    iterations,
-                    measure,
-                    evaluations,
-                );
+            system.residual(&self.trial, &mut self.trial_r);
+            evaluations.gradients += 1;
+            let trial_norm = norm(&self.trial_r);
+            if !(trial_norm.is_finite() && trial_norm <= params.max_growth * r_norm) {
+                // Too long a step for this shift: a shorter pseudo-time step.
+                rejections += 1;
+                if rejections > params.max_rejections {
+                    return finish(
+                        Termination::LineSearchFailed,
+                        iterations,
+                        measure,
+                        evaluations,
+                    );
+                }
+                shift = (shift * 10.0).max(params.initial_shift);
+                continue;
+            }
+            rejections = 0;
+            // Switched evolution relaxation, at least halving the shift after a decrease (plain
+            // SER lingers at a large shift while the residual falls slowly).
+            let ratio = trial_norm / r_norm;
+            shift *= if ratio < 1.0 { ratio.min(0.5) } else { ratio };
+            if shift < params.smallest_shift {
+                shift = 0.0;
             }
             x.copy_from_slice(&self.trial);
             std::mem::swap(&mut self.r, &mut self.trial_r);
+            r_norm = trial_norm;
             measure = system.measure(&self.r);
             iterations += 1;
             progress(Progress {
                 iteration: iterations,
                 value: f64::NAN,
                 residual: measure,
-                step: alpha,
+                step: shift,
             });
-            if alpha < params.min_step && measure > params.tolerance {
-                return finish(
-                    Termination::LineSearchFailed,
-                    iterations,
-                    measure,
-                    evaluations,
-                );
-            }
         }
     }
 }
@@ -225,8 +231,9 @@ mod tests {
         fn measure(&self, r: &[f64]) -> f64 {
             r.iter().fold(0.0, |m, v| m.max(v.abs()))
         }
-        fn linearise(&mut self, x: &[f64]) -> Result<(), String> {
-            self.diagonal = x.iter().map(|v| 3.0 * v * v + 1.0).collect();
+        fn linearise(&mut self, x: &[f64], shift: f64) -> Result<(), String> {
+            // D = identity.
+            self.diagonal = x.iter().map(|v| 3.0 * v * v + 1.0 + shift).collect();
             Ok(())
         }
         fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
@@ -259,8 +266,9 @@ mod tests {
         };
         let report = NewtonKrylov::new(n).solve(&mut system, &mut x, &params, |_| {});
         assert!(report.termination.converged(), "{report:?}");
-        // Newton with accurate linear solves: a handful of steps from x = 0 (cubic, |c| ≤ 3).
-        assert!(report.iterations <= 12, "{report:?}");
+        // Ψtc from σ = 1e-2 hands over to Newton within a few steps: a handful from x = 0
+        // (cubic, |c| ≤ 3), with accurate linear solves.
+        assert!(report.iterations <= 15, "{report:?}");
         let mut r = vec![0.0; n];
         system.residual(&x, &mut r);
         // The solver's own stopping rule, re-checked independently.
