@@ -515,6 +515,11 @@ impl Instance {
                 self.time
             )));
         }
+        if !(current + step).is_finite() {
+            return Err(Failure::error(format!(
+                "the step from t = {current} s by {step} s ends at an infinite time"
+            )));
+        }
         let inputs = self.inputs();
         match self.solve(inputs) {
             Ok(()) => {
