@@ -84,9 +84,7 @@ fn load_jacobian_matches_central_differences_morison_and_catch() {
         .zip(&scene.net().fixed)
         .map(|(d, &fixed)| if fixed { Vector3::zeros() } else { d })
         .collect();
-    let jv = scene
-        .load_jacobian_product(&positions, &yawed, &v)
-        .unwrap();
+    let jv = scene.load_jacobian_product(&positions, &yawed, &v).unwrap();
     let h = 1e-6;
     let at = |scene: &mut Scene, s: f64| {
         let x: Vec<Vector3<f64>> = positions.iter().zip(&v).map(|(p, d)| p + d * s).collect();
@@ -105,7 +103,10 @@ fn load_jacobian_matches_central_differences_morison_and_catch() {
         // Central differences of ~1 N loads: O(h²) truncation plus 1e-16 N / 1e-6 m rounding.
         assert!((jv[i] - fd).norm() < 1e-6, "knot {i}: {} vs {fd}", jv[i]);
     }
-    assert!(largest > 1.0, "the check must see a real Jacobian, largest {largest}");
+    assert!(
+        largest > 1.0,
+        "the check must see a real Jacobian, largest {largest}"
+    );
 }
 
 #[test]
@@ -122,7 +123,10 @@ fn frozen_shape_drag_scales_as_the_speed_squared() {
     };
     let (one, three) = (total(&mut scene, 1.0), total(&mut scene, 3.0));
     // Morison and the catch pressure are both homogeneous of degree 2 in U: rounding only.
-    assert!((three - one * 9.0).norm() < 1e-9 * three.norm(), "{one} {three}");
+    assert!(
+        (three - one * 9.0).norm() < 1e-9 * three.norm(),
+        "{one} {three}"
+    );
 }
 
 #[test]
@@ -139,7 +143,10 @@ fn morison_and_catch_equilibria_balance_and_stay_axisymmetric() {
         // Balance: each free knot is in equilibrium to the tolerance, so the sums differ by at
         // most (free knots) × tolerance.
         let imbalance = (o.opening_force - o.applied_load).norm();
-        assert!(imbalance <= free * tolerance, "{loads:?} {blocked}: {imbalance}");
+        assert!(
+            imbalance <= free * tolerance,
+            "{loads:?} {blocked}: {imbalance}"
+        );
         assert!(o.residual <= tolerance);
         // Axisymmetry: every knot of a row at one x and one radius (circle, axial flow).
         let n = spec().meshes_around;
@@ -149,7 +156,10 @@ fn morison_and_catch_equilibria_balance_and_stay_axisymmetric() {
             for p in row {
                 // The residual 1e-6 N over the sideways stiffness (~T/L ~ 10 N/m): ~1e-7 m.
                 assert!((p.x - row[0].x).abs() < 1e-6, "{loads:?} row {r}");
-                assert!((radius(p) - radius(&row[0])).abs() < 1e-6, "{loads:?} row {r}");
+                assert!(
+                    (radius(p) - radius(&row[0])).abs() < 1e-6,
+                    "{loads:?} row {r}"
+                );
             }
         }
         if blocked > 0.0 {
@@ -200,9 +210,12 @@ fn axial_force_through_the_catch_front_is_the_pressure_times_its_area() {
     // circle has sin(2π/N)/(2π/N) of the circle's area (0.984 at N = 20).
     let r = scene.outputs().catch_front_radius;
     let ratio = carried / (pressure * std::f64::consts::PI * r * r);
-    let polygon_factor = (2.0 * std::f64::consts::PI / n as f64).sin()
-        / (2.0 * std::f64::consts::PI / n as f64);
-    assert!((ratio - polygon_factor).abs() < 1e-6, "{ratio} vs {polygon_factor}");
+    let polygon_factor =
+        (2.0 * std::f64::consts::PI / n as f64).sin() / (2.0 * std::f64::consts::PI / n as f64);
+    assert!(
+        (ratio - polygon_factor).abs() < 1e-6,
+        "{ratio} vs {polygon_factor}"
+    );
     // And the drag output includes the catch: here it is all of it.
     assert!((scene.outputs().opening_force.x - carried).abs() < 1e-3);
 }
@@ -327,7 +340,9 @@ fn bad_catch_input_is_refused_and_the_scene_kept() {
         },
         ..Default::default()
     };
-    let e = Scene::new(&file_net, None).err().expect("a catch needs a cod-end");
+    let e = Scene::new(&file_net, None)
+        .err()
+        .expect("a catch needs a cod-end");
     assert!(e.to_string().contains("generated cod-end"), "{e}");
 }
 
@@ -345,7 +360,11 @@ fn warm_steps_under_morison_and_catch_match_cold_solves() {
             ..warm.inputs()
         };
         warm.update(inputs).expect("warm step");
-        let mut cold_config = config(Opening::Ellipse { a: 0.4, b: 0.3 }, LoadModel::morison(), blocked);
+        let mut cold_config = config(
+            Opening::Ellipse { a: 0.4, b: 0.3 },
+            LoadModel::morison(),
+            blocked,
+        );
         cold_config.flow = [speed, 0.0, 0.0];
         let cold = solved(&cold_config);
         let gap = (warm.outputs().codend - cold.outputs().codend).norm();
