@@ -1,0 +1,594 @@
+//! Numerical stress suite, library half (issue 5): flow speeds from 0 to 5 m/s, flow directions
+//! from axial through 45° and 90° yaw to reversed, openings from 0.05 m to beyond the net's
+//! reach, flat ellipses, rectangles, four attached knots, twine laws from k1 = 10 N to 1e7 N
+//! (linear and cubic), nets from 3×2 to 400×200 meshes, abrupt input changes, and 10,000-step
+//! runs with slowly varying inputs.
+//!
+//! Every case ends converged (finite outputs, residual within the tolerance, every solve within
+//! its iteration cap, force balance, the paper's total load) or with a clean `SceneError` whose
+//! message says what happened; then the scene's state is the one saved before the step, bit for
+//! bit, restoring that state gives it back, and a following reasonable step converges
+//! (`support::attempt`). Cases marked `Converges` are ones the solver is measured to reach and
+//! that are physically benign: an error there fails the test. `Either` marks the known weak
+//! spots (yaw near 90°, k1 ≥ 1e5 N, flat four-knot openings), `Refused` what the contract
+//! says must be refused.
+//!
+//! Quick mode (default, what CI runs; ~20–30 s on 2 cores): small nets (20×10 meshes of 0.25 m:
+//! the paper net's reach with 401 nodes) plus a 3×2 net, a 200×100 and a 400×200 net, and a
+//! 10,000-step run on a 12×6 net. `CODEND_STRESS=long` (~8 min): the sweeps on the paper's
+//! 100×52 net as well, more laws and directions, a 4° yaw ramp to reversed flow, an ellipse on
+//! 400×200, and 10,000-step runs on 20×10 and on the paper net. `-- --nocapture` prints each
+//! case's time. Helpers: `stress/support.rs`; the long run: `stress/long_run.rs`.
+
+#[path = "stress/long_run.rs"]
+mod long_run;
+#[path = "stress/support.rs"]
+mod support;
+
+use codend::model::TwineLaw;
+use codend::net::{CodendSpec, Opening};
+use codend::scene::{Inputs, Scene, SolverSettings};
+use long_run::long_run;
+use nalgebra::Vector3;
+use support::*;
+use Expect::{Converges, Either, Refused};
+
+/// Nets of the sweeps: the small net; the paper net too in long mode.
+fn sweep_nets() -> Vec<CodendSpec> {
+    let mut nets = vec![small()];
+    if long_mode() {
+        nets.push(CodendSpec::paper());
+    }
+    nets
+}
+
+fn name(spec: &CodendSpec) -> String {
+    format!("{}x{}", spec.meshes_around, spec.meshes_along)
+}
+
+/// The cod-end is `2M` twines from the opening, so no further along x than `2M l0 t_max`
+/// (1e-12 relative for the rounding of the stretches).
+fn check_reach_bound(scene: &Scene, what: &str) {
+    let spec = scene.codend().expect("a generated cod-end").spec;
+    let o = scene.outputs();
+    let bound = spec.rows() as f64 * spec.mesh_side * o.max_stretch * (1.0 + 1e-12);
+    assert!(
+        o.codend.norm() <= bound,
+        "{what}: cod-end at {:?}, beyond the {bound} m its twines reach",
+        o.codend
+    );
+}
+
+/// With a mirror-symmetric opening and load, the unique (certified) equilibrium is symmetric:
+/// the cod-end node, which each mirror maps onto itself, lies on the axis.
+fn check_on_axis(scene: &Scene, what: &str) {
+    if let Some(d) = distance_bound(scene) {
+        let c = scene.outputs().codend;
+        assert!(
+            c.y.abs() <= d && c.z.abs() <= d,
+            "{what}: cod-end {c:?} off the axis by more than the error bound {d:e} m"
+        );
+    }
+}
+
+#[test]
+fn flow_speeds_from_zero_to_five_metres_per_second() {
+    let speeds = [0.0, 1e-3, 0.1, 1.0, 3.0, 5.0];
+    let mut nets = vec![(spec(3, 2), 0.8), (small(), 0.8)];
+    if long_mode() {
+        nets.push((CodendSpec::paper(), 0.8));
+    }
+    for (spec, r) in nets {
+        let net = name(&spec);
+        // Cold: each speed from the initial configuration.
+        let mut taut = Vec::new();
+        for u in speeds {
+            let what = format!("{net} cold at {u} m/s");
+            let scene = build(&config(spec, circle(r), axial(u)), Converges, &what).unwrap();
+            check_speed(&scene, &what);
+            if scene.outputs().slack_twines == 0 {
+                taut.push((u, scene.outputs().clone()));
+            }
+        }
+        // More load, more stretch and a longer net (where the shape is determined: no slack).
+        for w in taut.windows(2) {
+            let ((u0, a), (u1, b)) = (&w[0], &w[1]);
+            assert!(
+                b.max_stretch > a.max_stretch && b.codend.x > a.codend.x,
+                "{net}: {u0} → {u1} m/s did not stretch the net: {a:?} → {b:?}"
+            );
+        }
+        // Warm: through every speed and back, including 5 → 0 and 0 → 5 in one step.
+        let mut scene = build(&config(spec, circle(r), axial(1.0)), Converges, &net).unwrap();
+        for u in speeds.into_iter().chain([0.0, 5.0, 1.0]) {
+            let what = format!("{net} warm to {u} m/s");
+            let target = flow_to(&scene, axial(u));
+            let recovery = nudged(&scene);
+            if attempt(&mut scene, target, Converges, recovery, &what) {
+                check_speed(&scene, &what);
+            }
+        }
+    }
+}
+
+/// At low speed the sector problem behind the circle's initial guess needs more Newton steps
+/// (20×20-row sector, paper law: 394 at 0.1 m/s, 106 at 0.5 m/s; paper net: 227 at 0.1 m/s)
+/// than the 100 `src/scene/initial.rs` now allows (it allowed 500); the guess
+/// falls back to the cone and the full Newton does not get there in 200 steps.
+#[test]
+fn cold_solves_at_low_flow_speeds() {
+    let mut cases = vec![(small(), 0.1), (small(), 0.5)];
+    if long_mode() {
+        cases.extend([(CodendSpec::paper(), 0.1), (CodendSpec::paper(), 0.3)]);
+    }
+    for (spec, u) in cases {
+        let what = format!("{} cold at {u} m/s", name(&spec));
+        let scene = build(&config(spec, circle(0.8), axial(u)), Converges, &what).unwrap();
+        check_speed(&scene, &what);
+        // The circle's guess is its equilibrium: no full Newton step needed (README).
+        assert_eq!(scene.last_report().iterations, 0, "{what}");
+    }
+}
+
+fn check_speed(scene: &Scene, what: &str) {
+    check_reach_bound(scene, what);
+    if scene.inputs().flow == Vector3::zeros() {
+        // No flow, no load at all: the equilibrium is the unloaded net (balance: F ≈ 0).
+        let o = scene.outputs();
+        assert_eq!(o.applied_load, Vector3::zeros(), "{what}");
+        // Only twine energy is left, and it is never negative.
+        assert!(
+            o.energy >= 0.0,
+            "{what}: energy {} J without loads",
+            o.energy
+        );
+        let n_free = scene.net().free_count() as f64;
+        assert!(
+            o.opening_force.norm() <= n_free * o.residual,
+            "{what}: {o:?}"
+        );
+    }
+}
+
+#[test]
+fn flow_directions_axial_yawed_and_reversed() {
+    let base = config(small(), circle(0.8), axial(1.0));
+    let axial_scene = build(&base, Converges, "20x10 axial").unwrap();
+    // One step from axial; measured: 45° converges by continuation (11 sub-steps), 90° and
+    // 135° end with a clean error, reversed converges directly.
+    let mut jumps = vec![(45.0, Either), (90.0, Either), (180.0, Converges)];
+    if long_mode() {
+        jumps.push((135.0, Either));
+    }
+    for (deg, expect) in jumps {
+        let mut scene = build(&base, Converges, "20x10 axial").unwrap();
+        let what = format!("20x10 jump 0° → {deg}°");
+        let (target, recovery) = (
+            flow_to(&scene, yawed(1.0, deg)),
+            flow_to(&scene, axial(1.1)),
+        );
+        if attempt(&mut scene, target, expect, recovery, &what) {
+            check_direction(&scene, deg, &axial_scene, &what);
+        }
+    }
+    // Cold at each direction with the cap raised: yaw takes hundreds of Newton steps from the
+    // axisymmetric guess (90°: ~530 measured).
+    let colds: &[f64] = if long_mode() {
+        &[45.0, 90.0, 180.0]
+    } else {
+        &[90.0, 180.0]
+    };
+    for &deg in colds {
+        let mut c = base.clone();
+        c.flow = yawed(1.0, deg).into();
+        c.solver.max_iterations = 1000;
+        let what = format!("20x10 cold at {deg}°, cap 1000");
+        if let Some(scene) = build(&c, Either, &what) {
+            check_direction(&scene, deg, &axial_scene, &what);
+        }
+    }
+    if long_mode() {
+        // A 4° ramp to reversed flow (the net blown back through its own opening).
+        let mut scene = build(&base, Converges, "20x10 axial").unwrap();
+        for k in 1..=45 {
+            let deg = 4.0 * k as f64;
+            let what = format!("20x10 ramp to {deg}°");
+            let (target, recovery) = (flow_to(&scene, yawed(1.0, deg)), nudged(&scene));
+            if attempt(&mut scene, target, Either, recovery, &what) {
+                check_direction(&scene, deg, &axial_scene, &what);
+            }
+        }
+        let paper = config(CodendSpec::paper(), circle(0.8), axial(1.0));
+        let paper_axial = build(&paper, Converges, "100x52 axial").unwrap();
+        let mut scene = build(&paper, Converges, "100x52 axial").unwrap();
+        let (target, recovery) = (flow_to(&scene, axial(-1.0)), flow_to(&scene, axial(1.1)));
+        if attempt(
+            &mut scene,
+            target,
+            Either,
+            recovery,
+            "100x52 jump to reversed",
+        ) {
+            check_direction(&scene, 180.0, &paper_axial, "100x52 reversed");
+        }
+    }
+}
+
+fn check_direction(scene: &Scene, deg: f64, axial_scene: &Scene, what: &str) {
+    let x = scene.outputs().codend.x;
+    if deg == 180.0 {
+        // Reversed flow is the axial problem mirrored in the opening plane.
+        assert!(
+            x < 0.0,
+            "{what}: cod-end x = {x} m; reversed flow must blow it through"
+        );
+        check_same_equilibrium(scene, axial_scene, mirror_x, what);
+    } else if deg == 90.0 {
+        // Flow in the opening plane: the problem is its own mirror image.
+        check_same_equilibrium(scene, scene, mirror_x, what);
+    } else if (deg - 90.0).abs() > 10.0 {
+        // The net trails downstream of its opening.
+        let downstream = deg.to_radians().cos().signum();
+        assert!(x * downstream > 0.0, "{what}: cod-end x = {x} m at {deg}°");
+    }
+    check_reach_bound(scene, what);
+}
+
+#[test]
+fn opening_sizes_up_to_and_beyond_the_reach() {
+    for spec in sweep_nets() {
+        let net = name(&spec);
+        let reach = spec.max_radius();
+        let mut scene = build(&config(spec, circle(0.8), axial(1.0)), Converges, &net).unwrap();
+        let mut last_x = f64::INFINITY;
+        for (r, expect) in [
+            (0.05, Converges),
+            (0.2, Converges),
+            (0.5, Converges),
+            (1.2, Converges),
+            (1.5, Converges),
+            (0.999 * reach, Converges),
+            // At the reach itself the check compares equal numbers: either answer is clean.
+            (reach, Either),
+            (1.0001 * reach, Refused),
+            (1.2 * reach, Refused),
+            (3.0 * reach, Refused),
+        ] {
+            let what = format!("{net} opening 0.8 → … → {r:.4} m (reach {reach:.4} m)");
+            let (target, recovery) = (opening_to(&scene, r, r), nudged(&scene));
+            if !attempt(&mut scene, target, expect, recovery, &what) {
+                continue;
+            }
+            let o = scene.outputs().clone();
+            // The opening knots sit at radius r.
+            assert!(
+                o.max_radius >= r * (1.0 - 1e-12),
+                "{what}: max radius {}",
+                o.max_radius
+            );
+            check_reach_bound(&scene, &what);
+            // A wider opening takes more of the twine around it: a shorter net.
+            assert!(
+                o.codend.x < last_x,
+                "{what}: cod-end x {} after {last_x}",
+                o.codend.x
+            );
+            last_x = o.codend.x;
+            let cold_config = config(spec, circle(r), scene.inputs().flow);
+            let cold = build(&cold_config, Converges, &what).unwrap();
+            check_same_equilibrium(&scene, &cold, |p| p, &format!("{what}: warm vs cold"));
+        }
+    }
+}
+
+#[test]
+fn flat_ellipses_rectangles_and_four_knots() {
+    for spec in sweep_nets() {
+        let net = name(&spec);
+        let circle_config = config(spec, circle(0.8), axial(1.0));
+        // b/a = 0.05 throughout the flat ones. Measured cold (20×10): the 1.5 × 0.075 ellipse
+        // stops at the cap just above the tolerance (2.3e-6 N), the flat four-knot opening at
+        // 0.25 N, the flat rectangle takes ~100 iterations; from the circle the ellipses converge.
+        // On the paper net the flat ellipse stops at the cap too (3.4e-3 N).
+        let flat = if spec == small() { Converges } else { Either };
+        for (opening, cold_expect) in [
+            (Opening::Ellipse { a: 0.8, b: 0.04 }, flat),
+            (Opening::Ellipse { a: 1.5, b: 0.075 }, Either),
+            (Opening::Rectangle { a: 0.8, b: 0.8 }, Converges),
+            (Opening::Rectangle { a: 1.2, b: 0.06 }, Either),
+            (Opening::FourKnots { a: 0.8, b: 0.8 }, Converges),
+            (Opening::FourKnots { a: 0.8, b: 0.04 }, Either),
+        ] {
+            let what = format!("{net} cold {opening:?}");
+            let mut cold = build(&config(spec, opening, axial(1.0)), cold_expect, &what);
+            if let Some(cold) = &cold {
+                check_on_axis(cold, &what);
+                check_reach_bound(cold, &what);
+            }
+            if let Opening::Ellipse { a, b } = opening {
+                // The same opening reached from the circle in one step.
+                let what = format!("{net} circle 0.8 → ellipse {a} × {b}");
+                let mut scene = build(&circle_config, Converges, &net).unwrap();
+                let (to, back) = (opening_to(&scene, a, b), flow_to(&scene, axial(1.1)));
+                if attempt(&mut scene, to, Either, back, &what) {
+                    check_on_axis(&scene, &what);
+                    if let Some(cold) = &cold {
+                        check_same_equilibrium(&scene, cold, |p| p, &what);
+                    }
+                }
+            }
+            if let Some(scene) = &mut cold {
+                let (to, back) = (flow_to(scene, axial(1.1)), flow_to(scene, axial(0.9)));
+                attempt(scene, to, Converges, back, &format!("{what}, to 1.1 m/s"));
+            }
+        }
+    }
+}
+
+/// `k` scaled from the paper's cubic law to a given k1 (keeps it convex: W'' scales by k1).
+fn cubic(k1: f64) -> TwineLaw {
+    TwineLaw {
+        k: TwineLaw::paper()
+            .k
+            .iter()
+            .map(|k| k * k1 / 2777.0)
+            .collect(),
+    }
+}
+
+#[test]
+fn twine_laws_from_very_soft_to_very_stiff() {
+    for (kind, make) in [
+        ("linear", TwineLaw::linear as fn(f64) -> TwineLaw),
+        ("cubic", cubic),
+    ] {
+        let mut lengths = Vec::new();
+        let k1s = if long_mode() {
+            vec![10.0, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7]
+        } else {
+            vec![10.0, 1e3, 1e5, 1e7]
+        };
+        for k1 in k1s {
+            let law = make(k1);
+            // Measured: with k1 ≳ 1e5 N the equilibrium strains (~load/k1 ≲ 3e-7) are so small
+            // that Newton steps keep moving twines across the slack/taut kink of W'' and Newton
+            // wanders for hundreds of steps (the cold circle at 1e5 N converged from its sector
+            // guess before the sector's cap was cut: `stiff_laws_solve_cold_on_the_circle`).
+            let expect = if k1 <= 1e4 { Converges } else { Either };
+            let mut c = config(small(), circle(0.8), axial(1.0));
+            c.law = law.clone();
+            let what = format!("20x10 {kind} k1 = {k1:e} N cold at 1 m/s");
+            if let Some(mut scene) = build(&c, expect, &what) {
+                check_law(&scene, &law, &what);
+                lengths.push((k1, scene.outputs().codend.x));
+                let (to, back) = (flow_to(&scene, axial(3.0)), flow_to(&scene, axial(1.1)));
+                let what = format!("20x10 {kind} k1 = {k1:e} N, 1 → 3 m/s");
+                if attempt(&mut scene, to, expect, back, &what) {
+                    check_law(&scene, &law, &what);
+                }
+            }
+            // From the unloaded net (every twine slack: the Hessian has only the
+            // regularisation) to the full load in one step.
+            c.flow = [0.0; 3];
+            let what = format!("20x10 {kind} k1 = {k1:e} N at rest");
+            let mut scene = build(&c, Converges, &what).unwrap();
+            let (to, back) = (flow_to(&scene, axial(1.0)), opening_to(&scene, 0.7, 0.7));
+            let what = format!("20x10 {kind} k1 = {k1:e} N, 0 → 1 m/s");
+            if attempt(&mut scene, to, expect, back, &what) {
+                check_law(&scene, &law, &what);
+            }
+        }
+        // A stiffer twine stretches less: a shorter net.
+        for w in lengths.windows(2) {
+            assert!(w[1].1 < w[0].1, "{kind}: cod-end x {:?} → {:?}", w[0], w[1]);
+        }
+    }
+}
+
+/// The circle's guess (the sector problem) at k1 = 1e5 N needs ~265 Newton steps on the
+/// 20×20-row sector, more than the 100 `src/scene/initial.rs` now allows; the
+/// full Newton from the cone then stalls (residual 19 N after 200 iterations).
+#[test]
+fn stiff_laws_solve_cold_on_the_circle() {
+    for law in [TwineLaw::linear(1e5), cubic(1e5)] {
+        let mut c = config(small(), circle(0.8), axial(1.0));
+        c.law = law.clone();
+        let what = format!("20x10 k = {:?} N cold at 1 m/s", law.k);
+        let scene = build(&c, Converges, &what).unwrap();
+        check_law(&scene, &law, &what);
+    }
+}
+
+/// The largest tension is the law's tension at the largest stretch (by hand, (2.7)).
+fn check_law(scene: &Scene, law: &TwineLaw, what: &str) {
+    let o = scene.outputs();
+    let s = (o.max_stretch - 1.0).max(0.0);
+    let by_hand: f64 = law
+        .k
+        .iter()
+        .enumerate()
+        .map(|(p, k)| k * s.powi(p as i32 + 1))
+        .sum();
+    // The strain s = t − 1 carries ε of the stretch t: a tension error ≲ 4ε·t·Σ p|k_p|.
+    let k_sum: f64 = law
+        .k
+        .iter()
+        .enumerate()
+        .map(|(p, k)| (p + 1) as f64 * k.abs())
+        .sum();
+    let bound = 4.0 * EPS * o.max_stretch * k_sum + 4.0 * EPS * o.max_tension;
+    assert!(
+        (o.max_tension - by_hand).abs() <= bound,
+        "{what}: max tension {} N at stretch {}, the law gives {by_hand} N",
+        o.max_tension,
+        o.max_stretch
+    );
+    check_reach_bound(scene, what);
+}
+
+#[test]
+fn nets_from_three_by_two_to_four_hundred_by_two_hundred() {
+    // 3×2 meshes of 1.67 m: 13 nodes, reach 1.92 m.
+    let tiny = spec(3, 2);
+    let reach = tiny.max_radius();
+    let c = config(tiny, circle(0.8), axial(1.0));
+    let start = Scene::new(&c, None).unwrap().inputs();
+    let at = |a: f64, b: f64| Inputs {
+        opening_a: a,
+        opening_b: b,
+        ..start
+    };
+    let flow = |flow: Vector3<f64>| Inputs { flow, ..start };
+    for (what, target, expect) in [
+        ("3x2 1 → 5 m/s", flow(axial(5.0)), Converges),
+        ("3x2 yaw 45°", flow(yawed(1.0, 45.0)), Either),
+        ("3x2 reversed", flow(axial(-1.0)), Either),
+        ("3x2 opening 0.05 m", at(0.05, 0.05), Converges),
+        (
+            "3x2 opening 0.99 reach",
+            at(0.99 * reach, 0.99 * reach),
+            Converges,
+        ),
+        (
+            "3x2 opening 1.01 reach",
+            at(1.01 * reach, 1.01 * reach),
+            Refused,
+        ),
+        ("3x2 ellipse 0.8 × 0.04", at(0.8, 0.04), Either),
+    ] {
+        let mut scene = build(&c, Converges, "3x2").unwrap();
+        let recovery = flow_to(&scene, axial(1.1));
+        attempt(&mut scene, target, expect, recovery, what);
+    }
+    // Large nets: the circle's cold solve is the sector solution; the warm step pays the
+    // symbolic analysis and one factorisation (~1 s at 200×100, ~7 s at 400×200).
+    let mut large = vec![
+        (spec(200, 100), circle(0.8), true),
+        (spec(400, 200), circle(0.8), false),
+    ];
+    if long_mode() {
+        large[1].2 = true;
+        let ellipse = Opening::Ellipse { a: 0.8, b: 0.4 };
+        large.extend([
+            (CodendSpec::paper(), ellipse, true),
+            (spec(400, 200), ellipse, true),
+        ]);
+    }
+    for (spec, opening, warm) in large {
+        let what = format!("{} {opening:?} cold", name(&spec));
+        let expect = if opening == circle(0.8) {
+            Converges
+        } else {
+            Either
+        };
+        let Some(mut scene) = build(&config(spec, opening, axial(1.0)), expect, &what) else {
+            continue;
+        };
+        check_reach_bound(&scene, &what);
+        if warm {
+            let (to, back) = (flow_to(&scene, axial(1.05)), flow_to(&scene, axial(0.95)));
+            attempt(
+                &mut scene,
+                to,
+                Converges,
+                back,
+                &format!("{what}, then 1.05 m/s"),
+            );
+        }
+    }
+}
+
+#[test]
+fn abrupt_input_changes_between_steps() {
+    for spec in sweep_nets() {
+        let net = name(&spec);
+        let mut scene = build(&config(spec, circle(0.8), axial(0.5)), Converges, &net).unwrap();
+        for (what, flow, r) in [
+            ("0.5 → 3 m/s", 3.0, 0.8),
+            ("3 → 0.5 m/s", 0.5, 0.8),
+            ("opening 0.8 → 0.3 m", 0.5, 0.3),
+            ("opening 0.3 → 0.8 m", 0.5, 0.8),
+            ("0.5 → 3 m/s and 0.8 → 0.3 m", 3.0, 0.3),
+            ("3 → 0.5 m/s and 0.3 → 0.8 m", 0.5, 0.8),
+        ] {
+            let what = format!("{net} {what}");
+            let target = Inputs {
+                flow: axial(flow),
+                opening_a: r,
+                opening_b: r,
+                ..scene.inputs()
+            };
+            let recovery = nudged(&scene);
+            attempt(&mut scene, target, Converges, recovery, &what);
+            // The equilibrium does not depend on the path: the same as a cold solve.
+            let cold = build(&config(spec, circle(r), axial(flow)), Converges, &what).unwrap();
+            check_same_equilibrium(&scene, &cold, |p| p, &what);
+        }
+    }
+}
+
+#[test]
+fn a_failed_step_leaves_the_last_equilibrium_intact() {
+    let mut scene = build(
+        &config(small(), circle(0.8), axial(1.0)),
+        Converges,
+        "20x10",
+    )
+    .unwrap();
+    let good = scene.settings();
+    let target = opening_to(&scene, 0.3, 0.3);
+    // Forced: 3 iterations per solve where this jump needs tens, with and without continuation.
+    for depth in [0, 3] {
+        let what = format!("20x10 0.8 → 0.3 m, cap 3, continuation depth {depth}");
+        scene.set_settings(SolverSettings {
+            max_iterations: 3,
+            max_continuation_depth: depth,
+            ..good
+        });
+        // Without the lagged factorisation of earlier steps the solve depends on the state
+        // alone (as after an FMU state restore), so the failure can be repeated exactly.
+        scene.forget_solver_history();
+        let before = scene.state().clone();
+        let first = step(&mut scene, target);
+        check_step(&scene, &before, &target, &first, Refused, &what);
+        report_line(&what, &first);
+        let message = first.result.as_ref().unwrap_err().to_string();
+        assert!(
+            message.contains("iteration cap reached"),
+            "{what}: {message}"
+        );
+        // Restored, the same step fails the same way.
+        scene.restore(&before).unwrap();
+        scene.forget_solver_history();
+        let again = step(&mut scene, target);
+        check_step(&scene, &before, &target, &again, Refused, &what);
+        assert_eq!(
+            again.result.unwrap_err().to_string(),
+            message,
+            "{what}: not repeatable"
+        );
+    }
+    // With the caps back the same step converges, to the cold equilibrium.
+    scene.set_settings(good);
+    let recovery = nudged(&scene);
+    attempt(&mut scene, target, Converges, recovery, "20x10 0.8 → 0.3 m");
+    let cold = build(
+        &config(small(), circle(0.3), axial(1.0)),
+        Converges,
+        "cold 0.3",
+    )
+    .unwrap();
+    check_same_equilibrium(&scene, &cold, |p| p, "after the failures");
+}
+
+#[test]
+fn ten_thousand_slowly_varying_steps_do_not_drift_or_grow() {
+    // 12×6 meshes of 0.42 m (145 nodes): ~1.6 ms a step with the opening moving.
+    long_run(spec(12, 6), 10_000, true);
+    if long_mode() {
+        long_run(small(), 10_000, true);
+        // On the paper net a moving opening costs ~0.15 s a step, a yaw ~0.08 s (a
+        // factorisation each): the speed alone (~0.012 s a step) keeps the run to minutes.
+        long_run(CodendSpec::paper(), 10_000, false);
+    }
+}
