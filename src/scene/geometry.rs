@@ -5,7 +5,7 @@
 use super::config::{NetSource, SceneConfig};
 use super::initial::initial_configuration;
 use super::SceneError;
-use crate::model::{LoadModel, TwineLaw};
+use crate::model::{CatchRegion, LoadModel, TwineLaw};
 use crate::net::{Codend, Net, NetError};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -151,16 +151,18 @@ impl NetGeometry {
     }
 
     /// The initial configuration at the current opening: for a cod-end the mapped
-    /// axisymmetric equilibrium (see `initial.rs`), for a net file its own positions.
+    /// axisymmetric equilibrium under the flow loads and the catch pressure `catch` (region,
+    /// Pa; see `initial.rs`), for a net file its own positions.
     pub fn initial_positions(
         &self,
         law: &TwineLaw,
         loads: &LoadModel,
+        catch: Option<(&CatchRegion, f64)>,
         flow: Vector3<f64>,
     ) -> Vec<Vector3<f64>> {
         match self {
             NetGeometry::Codend { codend, .. } => {
-                initial_configuration(codend, law, loads, flow.norm())
+                initial_configuration(codend, law, loads, catch, flow.norm())
             }
             NetGeometry::File { net, .. } => net.nodes.clone(),
         }

@@ -7,7 +7,7 @@
 //! circle of the same perimeter and each row is blended from the opening's shape (at x = 0) to
 //! the circle, with weight `exp(−x / R)`: the opening's influence fades over about one radius.
 
-use crate::model::{AxisymmetricCodend, LoadModel, TwineLaw};
+use crate::model::{AxisymmetricCodend, CatchRegion, LoadModel, TwineLaw};
 use crate::net::{Codend, Opening, CONE_STRETCH};
 use crate::solver::{Newton, NewtonParams, Objective, SparseHessian};
 use nalgebra::Vector3;
@@ -107,9 +107,12 @@ fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
 /// Per-row axial and radial loads per knot (rows 1 … 2M − 1) and the cod-end node's axial
 /// load of `loads` on the net placed at `nodes` (flow along +x), N: the sector problem's loads
 /// for that shape.
+/// Dead loads are not re-evaluated: `dead` (per knot, axial and radial) is added instead.
 fn row_loads(
     codend: &Codend,
     loads: &LoadModel,
+    catch: Option<(&CatchRegion, f64)>,
+    dead: (f64, f64),
     nodes: &[Vector3<f64>],
     speed: f64,
 ) -> (Vec<[f64; 2]>, f64) {
@@ -117,14 +120,21 @@ fn row_loads(
     let n = codend.spec.meshes_around;
     let rows = codend.spec.rows();
     let mut per_node = vec![Vector3::zeros(); nodes.len()];
-    let radial: Vec<Vector3<f64>> = vec![Vector3::zeros(); nodes.len()];
-    loads.nodal_loads_at(
-        net,
-        &radial,
-        nodes,
-        Vector3::new(speed, 0.0, 0.0),
-        &mut per_node,
-    );
+    let follows = loads.follows_the_net();
+    if follows {
+        let radial: Vec<Vector3<f64>> = vec![Vector3::zeros(); nodes.len()];
+        loads.nodal_loads_at(
+            net,
+            &radial,
+            nodes,
+            Vector3::new(speed, 0.0, 0.0),
+            &mut per_node,
+        );
+    }
+    if let Some((region, pressure)) = catch {
+        region.add_loads(nodes, pressure, &mut per_node);
+    }
+    let dead = if follows { (0.0, 0.0) } else { dead };
     let per_row = (1..rows)
         .map(|r| {
             let (mut axial, mut outward) = (0.0, 0.0);
@@ -135,10 +145,10 @@ fn row_loads(
                     outward += per_node[i].dot(&out);
                 }
             }
-            [axial / n as f64, outward / n as f64]
+            [axial / n as f64 + dead.0, outward / n as f64 + dead.1]
         })
         .collect();
-    (per_row, per_node[codend.codend_node].x)
+    (per_row, per_node[codend.codend_node].x + dead.0)
 }
 
 /// Radius of the sector problem, m: the radius of the circle whose inscribed N-gon has the
@@ -153,12 +163,14 @@ fn equivalent_radius(codend: &Codend) -> f64 {
     perimeter / (2.0 * n * (PI / n).sin())
 }
 
-/// The initial configuration for `codend` under `loads` at flow speed `speed` (m/s); the
-/// paper's cone when the sector solve does not converge.
+/// The initial configuration for `codend` under `loads` and the catch pressure `catch`
+/// (region, Pa) at flow speed `speed` (m/s); the paper's cone when the sector solve does not
+/// converge.
 pub(crate) fn initial_configuration(
     codend: &Codend,
     law: &TwineLaw,
     loads: &LoadModel,
+    catch: Option<(&CatchRegion, f64)>,
     speed: f64,
 ) -> Vec<Vector3<f64>> {
     let spec = codend.spec;
@@ -188,7 +200,7 @@ pub(crate) fn initial_configuration(
     // Loads that follow the net: a fixed point on the sector problem, the per-row loads
     // evaluated on the sector's own shape (each pass about a millisecond on the paper net);
     // for a circle under axial flow its limit is the axisymmetric equilibrium.
-    let passes = if loads.follows_the_net() {
+    let passes = if loads.follows_the_net() || catch.is_some() {
         FOLLOWER_SECTOR_PASSES
     } else {
         1
@@ -197,7 +209,8 @@ pub(crate) fn initial_configuration(
     let mut previous: Option<Vec<[f64; 2]>> = None;
     for pass in 0..passes {
         if pass > 0 {
-            let (rows, codend_load) = row_loads(codend, loads, &nodes, speed);
+            let (rows, codend_load) =
+                row_loads(codend, loads, catch, (axial, radial), &nodes, speed);
             if !rows.iter().flatten().all(|v| v.is_finite()) || !codend_load.is_finite() {
                 break;
             }

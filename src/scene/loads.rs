@@ -29,6 +29,21 @@ impl SceneLoads {
         self.model.follows_the_net() || self.catch_pressure(inputs) > 0.0
     }
 
+    /// The catch region and pressure (Pa) at `inputs`, if there is a catch (for the guess).
+    pub fn catch_at(
+        &mut self,
+        geometry: &NetGeometry,
+        inputs: &Inputs,
+    ) -> Result<Option<(CatchRegion, f64)>, SceneError> {
+        let pressure = self.catch_pressure(inputs);
+        if pressure <= 0.0 {
+            return Ok(None);
+        }
+        Ok(self
+            .region(geometry, inputs.blocked_meshes)?
+            .map(|r| (r.clone(), pressure)))
+    }
+
     /// Catch pressure at `inputs`, Pa (0 without blocked meshes).
     fn catch_pressure(&self, inputs: &Inputs) -> f64 {
         if inputs.blocked_meshes > 0.0 {

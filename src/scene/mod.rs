@@ -276,6 +276,13 @@ impl Scene {
         inputs.validate()?;
         let mut loads = SceneLoads::new(config.loads, config.catch);
         loads.check_catch(&geometry, inputs.blocked_meshes)?;
+        let catch = loads.catch_at(&geometry, &inputs)?;
+        let initial = geometry.initial_positions(
+            &config.law,
+            &config.loads,
+            catch.as_ref().map(|(r, p)| (r, *p)),
+            inputs.flow,
+        );
         let net = geometry.net();
         let energy = TotalEnergy::new(net, config.law.clone(), SlackStiffness::default());
         let n = net.nodes.len();
@@ -287,7 +294,7 @@ impl Scene {
             cg: None,
             follower: None,
             state: SceneState {
-                positions: geometry.initial_positions(&config.law, &config.loads, inputs.flow),
+                positions: initial,
                 inputs,
                 outputs: None,
                 converged: false,
@@ -428,9 +435,13 @@ impl Scene {
         let saved = self.state.clone();
         self.geometry
             .set_opening_size(inputs.opening_a, inputs.opening_b)?;
-        self.state.positions =
-            self.geometry
-                .initial_positions(self.energy.law(), &self.loads.model, inputs.flow);
+        let catch = self.loads.catch_at(&self.geometry, &inputs)?;
+        self.state.positions = self.geometry.initial_positions(
+            self.energy.law(),
+            &self.loads.model,
+            catch.as_ref().map(|(r, p)| (r, *p)),
+            inputs.flow,
+        );
         let result = self.equilibrate_from_current(inputs, &mut |_| {});
         if result.is_err() {
             self.geometry
