@@ -213,12 +213,7 @@ impl Scene {
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<(), SceneError> {
-        self.loads.at(
-            &self.geometry,
-            &self.candidate,
-            target,
-            &mut self.node_loads,
-        )?;
+        self.candidate_loads(target)?;
         if !self.loads.follow_the_net(target) {
             self.freeze_loads_and_minimise(self.settings.tolerance, total, progress)?;
             return Ok(());
@@ -256,12 +251,7 @@ impl Scene {
             }
             let inner = (INNER_FORCING * residual).max(self.settings.tolerance);
             self.freeze_loads_and_minimise(inner, total, progress)?;
-            self.loads.at(
-                &self.geometry,
-                &self.candidate,
-                target,
-                &mut self.node_loads,
-            )?;
+            self.candidate_loads(target)?;
             total.load_updates += 1;
             let updated = self.true_residual();
             total.residual = updated;
@@ -285,6 +275,16 @@ impl Scene {
             }
             residual = updated;
         }
+    }
+
+    /// Sets `self.node_loads` to the loads of `target` on `self.candidate`.
+    fn candidate_loads(&mut self, target: &Inputs) -> Result<(), SceneError> {
+        self.loads.at(
+            &self.geometry,
+            &self.candidate,
+            target,
+            &mut self.node_loads,
+        )
     }
 
     /// Largest nodal force of `self.candidate` under `self.node_loads`, N.
@@ -362,12 +362,7 @@ impl Scene {
         add_to(total, &report);
         total.load_updates += evaluations;
         self.energy.positions(&self.unknowns, &mut self.candidate);
-        self.loads.at(
-            &self.geometry,
-            &self.candidate,
-            target,
-            &mut self.node_loads,
-        )?;
+        self.candidate_loads(target)?;
         if report.termination.converged() {
             // The solver's measure is this residual, recomputed from absolute positions.
             total.residual = self.true_residual();
