@@ -9,85 +9,13 @@
 use codend::fmi::types::*;
 use codend::fmi::variables::by_name;
 use codend::fmi::*;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use fmi2Status::*;
 
-// ---------------------------------------------------------------------------------------
-// A capturing logger. Stable Rust cannot define a C-variadic function, so the logger is a
-// plain six-argument function: the FMU always calls the logger with the format "%s" and one
-// string argument, which the System V x86-64 and AAPCS64 (Linux) conventions pass exactly as
-// a non-variadic sixth pointer argument. The test checks that the format is "%s".
-
-#[derive(Clone, Debug)]
-struct Entry {
-    status: fmi2Status,
-    category: String,
-    format: String,
-    text: String,
-}
-
-#[derive(Default)]
-struct Log(Mutex<Vec<Entry>>);
-
-impl Log {
-    fn entries(&self) -> Vec<Entry> {
-        self.0.lock().unwrap().clone()
-    }
-    fn clear(&self) {
-        self.0.lock().unwrap().clear();
-    }
-    fn contains(&self, needle: &str) -> bool {
-        self.entries().iter().any(|e| e.text.contains(needle))
-    }
-    fn last(&self) -> String {
-        self.entries()
-            .last()
-            .map(|e| e.text.clone())
-            .unwrap_or_default()
-    }
-}
-
-unsafe extern "C" fn capture(
-    env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    argument: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let s = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    let format = s(format);
-    // Only "%s" is ever sent; anything else would be a format string the test cannot expand.
-    let text = if format == "%s" {
-        s(argument)
-    } else {
-        format.clone()
-    };
-    log.0.lock().unwrap().push(Entry {
-        status,
-        category: s(category),
-        format,
-        text,
-    });
-}
-
-fn logger() -> fmi2CallbackLogger {
-    type Plain = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        *const c_char,
-    );
-    // SAFETY: see the comment above `Entry`: same registers for the fixed arguments and the
-    // single string argument on the platforms the FMU ships for.
-    unsafe { std::mem::transmute::<Plain, fmi2CallbackLogger>(capture) }
-}
+mod fmi_log;
+use fmi_log::{logger, Log};
 
 // ---------------------------------------------------------------------------------------
 // A small master.

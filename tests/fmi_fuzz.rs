@@ -16,6 +16,7 @@
 //! own seed derived from CODEND_FUZZ_SEED (default: a fixed seed; `clock`: from the clock; printed). A failure prints
 //! the seed, the episode and its calls; CODEND_FUZZ_SEED=S CODEND_FUZZ_EPISODE=K replays it.
 
+mod fmi_log;
 mod fuzz;
 
 use codend::fmi::types::*;

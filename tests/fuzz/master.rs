@@ -1,70 +1,11 @@
-//! The fuzzer's side of the C ABI: a capturing logger, the instances it drives with what it
+//! The fuzzer's side of the C ABI: the instances it drives with what it
 //! expects of them (the FMI 2.0 co-simulation state machine, written from the standard's
 //! table of allowed calls, section 4.2.4, not from the FMU's code), and the per-call checks.
 
 use codend::fmi::types::*;
-use std::ffi::{c_char, c_void, CStr};
-use std::sync::Mutex;
+use std::ffi::c_void;
 
-// ---------------------------------------------------------------------------------------
-// A capturing logger, as in tests/fmi_abi.rs: stable Rust cannot define a C-variadic
-// function, so the logger is a plain six-argument function; the FMU always logs with the
-// format "%s" and one string argument, passed like a sixth pointer argument on x86-64 and
-// AArch64 Linux. The format is checked.
-
-#[derive(Clone, Debug)]
-pub struct Entry {
-    pub status: fmi2Status,
-    pub category: String,
-    pub format: String,
-    pub text: String,
-}
-
-#[derive(Default)]
-pub struct Log(Mutex<Vec<Entry>>);
-
-impl Log {
-    pub fn take(&self) -> Vec<Entry> {
-        std::mem::take(&mut *self.0.lock().unwrap())
-    }
-}
-
-unsafe extern "C" fn capture(
-    env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    argument: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let s = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    let format = s(format);
-    let text = if format == "%s" {
-        s(argument)
-    } else {
-        format.clone()
-    };
-    log.0.lock().unwrap().push(Entry {
-        status,
-        category: s(category),
-        format,
-        text,
-    });
-}
-
-pub fn logger() -> fmi2CallbackLogger {
-    type Plain = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        *const c_char,
-    );
-    // SAFETY: see above: same registers for the fixed arguments and the one string argument.
-    unsafe { std::mem::transmute::<Plain, fmi2CallbackLogger>(capture) }
-}
+pub use crate::fmi_log::{logger, Log};
 
 pub fn callbacks(log: Option<&Log>) -> Box<fmi2CallbackFunctions> {
     Box::new(fmi2CallbackFunctions {
