@@ -241,7 +241,7 @@ impl Scene {
     /// The corrector from `self.candidate` at `target`: `Ok(true)` with the equilibrium in
     /// `self.candidate`, `Ok(false)` when it did not converge within its iterations (the
     /// candidate is then the last iterate).
-    fn correct(
+    pub(super) fn correct(
         &mut self,
         target: &Inputs,
         total: &mut SolveReport,
@@ -267,10 +267,6 @@ impl Scene {
         let params = CorrectorParams {
             tolerance: self.tolerance,
             max_iterations,
-            // Never past the solve's iteration budget (solver.maxIterations).
-            extra_iterations: defaults
-                .extra_iterations
-                .min(self.iteration_budget - max_iterations),
             deadline: self.deadline,
             ..defaults
         };

@@ -12,7 +12,8 @@
 //! the residual alone forces tiny steps where the soft modes swing (a yawed net), the merit
 //! does not. With a good
 //! predictor the step is small and one to three iterations with the old factor reach the
-//! tolerance; a step the corrector cannot take in its few iterations is the caller's to split.
+//! tolerance; a step it cannot take within its iteration cap, or whose line search fails, is
+//! the caller's to split.
 
 use super::gmres::{Gmres, LinearOperator};
 use super::pcg::Pcg;
@@ -47,10 +48,13 @@ pub trait FactoredSystem {
 pub struct CorrectorParams {
     /// Stop when `measure(R) ≤ tolerance`.
     pub tolerance: f64,
-    /// Newton iterations at most (a corrector that needs many is in the wrong place)...
+    /// Newton iterations at most. A corrector that still lowers its merit goes on rather than
+    /// hand a shorter input step back to the caller: under loads that follow the net a
+    /// shorter step is no easier (measured on the 50×26 net under Morison drag: a 10° yaw in
+    /// one step converges in 81 iterations, 1.3 s; cut into sub-steps after 8 iterations or 3
+    /// damped steps it failed after 20 sub-steps and 7 s, and a 5° yaw took 3.6 s against
+    /// 0.8 s). The line search's own failure still ends the run early.
     pub max_iterations: usize,
-    /// ...and at most this many more while the last full step still cut ‖R‖₂ tenfold.
-    pub extra_iterations: usize,
     /// Largest forcing term η (relative accuracy of a linear solve).
     pub max_forcing: f64,
     /// Krylov products per linear solve at most.
@@ -60,9 +64,6 @@ pub struct CorrectorParams {
     pub stale_products: usize,
     /// Step halvings at most per iteration.
     pub max_halvings: usize,
-    /// Cut (damped) steps at most: a corrector that must cut its steps this often is far
-    /// from the solution, where a shorter input step (the caller's) is cheaper.
-    pub max_cut_steps: usize,
     /// Regularisation scale of the first linearisation (see [`FactoredSystem::linearise`]);
     /// a cut step raises it (tenfold, at least to 1e-3, at most 1), a full one lowers it a
     /// hundredfold, so the last iterations are exact Newton.
@@ -76,13 +77,11 @@ impl Default for CorrectorParams {
     fn default() -> Self {
         CorrectorParams {
             tolerance: 1e-6,
-            max_iterations: 8,
-            extra_iterations: 4,
+            max_iterations: 100,
             max_forcing: 1e-2,
             max_products: 40,
             stale_products: 8,
             max_halvings: 4,
-            max_cut_steps: 3,
             initial_regularisation: 0.0,
             deadline: None,
         }
@@ -171,7 +170,6 @@ impl Corrector {
         let mut forcing = params.max_forcing;
         let mut regularisation = params.initial_regularisation;
         let mut iterations = 0;
-        let mut cut_steps = 0;
         let finish = |termination, iterations, residual, evaluations, work: CorrectorWork| {
             (
                 Report {
@@ -204,14 +202,7 @@ impl Corrector {
                     work,
                 );
             }
-            // A run still contracting fast at its cap (the last full step cut ‖R‖ tenfold) is
-            // a few iterations from the tolerance: up to `extra_iterations` more.
-            let contracting = r_norm < 0.1 * previous_norm;
-            if cut_steps > params.max_cut_steps
-                || iterations >= params.max_iterations
-                    && !(contracting
-                        && iterations < params.max_iterations + params.extra_iterations)
-            {
+            if iterations >= params.max_iterations {
                 return finish(
                     Termination::MaxIterations,
                     iterations,
@@ -349,9 +340,6 @@ impl Corrector {
                     0.5 * alpha
                 };
                 alpha = next.clamp(0.1 * alpha, 0.5 * alpha);
-            }
-            if alpha < 1.0 {
-                cut_steps += 1;
             }
             regularisation = if alpha == 1.0 {
                 regularisation * 0.01
