@@ -234,6 +234,10 @@ impl Scene {
             return Ok(());
         }
         let newton_krylov = self.settings.follower_method == FollowerMethod::NewtonKrylov;
+        if newton_krylov && self.corrector_from_frozen_loads(target, residual, total, progress)? {
+            return Ok(());
+        }
+        residual = self.true_residual();
         // The load-update budget is per sub-step: continuation halving gets a fresh one.
         let updates_before = total.load_updates;
         let mut start = residual;
@@ -293,6 +297,38 @@ impl Scene {
             }
             residual = updated;
         }
+    }
+
+    /// The first try under loads that follow the net: the minimiser of the energy under the
+    /// loads frozen at the guess (a dead-load solve, which moves the soft modes far and
+    /// cheaply), then the warm steps' corrector from there — Newton on the true residual with
+    /// the exact non-symmetric Jacobian, its work line search and slack-twine regularisation
+    /// (`scene/corrector.rs`). `Ok(true)` with the equilibrium in `self.candidate`; otherwise
+    /// `self.candidate` is that minimiser again, for the fixed point and Newton–Krylov below.
+    /// Measured cold, `codend solve`: morison-ellipse (paper net) 14.0 → 3.5 s; the 50×26
+    /// ellipse under Morison 1.5 → 0.5 s, yawed 5° and 10° (which failed) 0.8 and 1.5 s.
+    fn corrector_from_frozen_loads(
+        &mut self,
+        target: &Inputs,
+        residual: f64,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<bool, SceneError> {
+        let inner = (INNER_FORCING * residual).max(self.tolerance);
+        self.freeze_loads_and_minimise(inner, total, progress)?;
+        self.candidate_loads(target)?;
+        total.load_updates += 1;
+        // Where its workspace does not fit the memory limit, the fixed point alone.
+        if self.iteration_budget == 0 || self.ensure_warm_step().is_err() {
+            return Ok(false);
+        }
+        let minimiser = self.candidate.clone();
+        if self.correct(target, total, progress)? {
+            return Ok(true);
+        }
+        self.candidate = minimiser;
+        self.candidate_loads(target)?;
+        Ok(false)
     }
 
     /// Sets `self.node_loads` to the loads of `target` on `self.candidate`.
