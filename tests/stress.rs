@@ -369,13 +369,14 @@ fn twine_laws_from_very_soft_to_very_stiff() {
             let law = make(k1);
             // Measured: with k1 ≳ 1e5 N the equilibrium strains (~load/k1 ≲ 3e-7) are so small
             // that Newton steps keep moving twines across the slack/taut kink of W'' and Newton
-            // wanders for hundreds of steps (the cold circle at 1e5 N converged from its sector
-            // guess before the sector's cap was cut: `stiff_laws_solve_cold_on_the_circle`).
+            // wanders for hundreds of steps: the warm steps below may fail. The cold circle
+            // converges at every k1: its sector guess (by continuation in the law's stiffness,
+            // `scene/initial.rs`) is its equilibrium.
             let expect = if k1 <= 1e4 { Converges } else { Either };
             let mut c = config(small(), circle(0.8), axial(1.0));
             c.law = law.clone();
             let what = format!("20x10 {kind} k1 = {k1:e} N cold at 1 m/s");
-            if let Some(mut scene) = build(&c, expect, &what) {
+            if let Some(mut scene) = build(&c, Converges, &what) {
                 check_law(&scene, &law, &what);
                 lengths.push((k1, scene.outputs().codend.x));
                 let (to, back) = (flow_to(&scene, axial(3.0)), flow_to(&scene, axial(1.1)));

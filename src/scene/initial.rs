@@ -194,8 +194,14 @@ pub(crate) fn initial_configuration(
     let Ok(mut newton) = Newton::new(&Sector(&problem)) else {
         return codend.cone(CONE_STRETCH);
     };
+    // Never below the rounding floor of a knot force: a knot misplaced by one rounding of its
+    // coordinates (ε times the net's extent) pulled by its four twines (k1/l0 each). Below
+    // it a stiff law's sector spends its 500 iterations (measured on 20×10 meshes of 0.25 m:
+    // stuck at 5e-9 N for k1 = 1e6 N, 3e-8 N for 1e7 N; the floor is 1.2e-8 and 1.2e-7 N).
+    let extent = spec.rows() as f64 * spec.mesh_side + radius;
+    let floor = 4.0 * f64::EPSILON * law.k[0] / spec.mesh_side * extent;
     let params = NewtonParams {
-        tolerance: SECTOR_TOLERANCE,
+        tolerance: SECTOR_TOLERANCE.max(floor),
         max_iterations: 500,
         deadline,
         ..Default::default()
@@ -233,6 +239,15 @@ pub(crate) fn initial_configuration(
                 break;
             }
         }
+        if pass == 0 {
+            // A stiff law for its load: from a softer one, tenfold per stage, each stage from
+            // the last one's equilibrium (its failure shows in the last solve below).
+            for scale in stiffness_path(law, axial) {
+                problem.law = scaled_law(law, scale);
+                newton.minimise(&mut Sector(&problem), &mut z, &params, |_| {});
+            }
+            problem.law = law.clone();
+        }
         let report = newton.minimise(&mut Sector(&problem), &mut z, &params, |_| {});
         // Rounding can stop the sector a little above its tight tolerance under large loads
         // (Morison: ~12 N on the cod-end node); a guess that good is still a good guess.
@@ -242,6 +257,36 @@ pub(crate) fn initial_configuration(
         nodes = map_to_net(codend, &z, radius);
     }
     nodes
+}
+
+/// The stiffness-to-load ratio `k1 / D` (D: axial load per knot) above which the sector is
+/// solved by continuation in the law's stiffness. From the cone, the sector's Newton needs
+/// more iterations the stiffer the law is for its load (measured on 20×10 meshes of 0.25 m
+/// under 0.03 N per knot: k1 = 2777 N 74 iterations, 1e4 N 106, 1e5 N 266, 3e5 N unconverged
+/// at 500, 1e6 N stuck at 17 N): a nearly inextensible net moves along curved paths, which
+/// straight Newton steps leave. Tenfold stages from this ratio take 36 + 6 iterations at
+/// k1 = 2777 N, 36 + 6 + 5 + 3 at 1e5 N, and reach 1e6 and 1e7 N.
+const EASY_STIFFNESS_RATIO: f64 = 1e4;
+
+/// Scales of the law for a continuation from a law soft enough for its load to the true one
+/// (the last scale, 1, not included), tenfold per stage; empty when the law is easy already.
+fn stiffness_path(law: &TwineLaw, axial: f64) -> Vec<f64> {
+    let ratio = law.k[0] / axial;
+    let mut scales = Vec::new();
+    // 30 stages at most (a ratio of 1e34: no law a net is built with).
+    let mut scale = (EASY_STIFFNESS_RATIO / ratio).max(1e-30);
+    while scale < 1.0 {
+        scales.push(scale);
+        scale *= 10.0;
+    }
+    scales
+}
+
+/// `law` with every coefficient times `scale` (> 0: a convex law stays convex).
+fn scaled_law(law: &TwineLaw, scale: f64) -> TwineLaw {
+    TwineLaw {
+        k: law.k.iter().map(|k| k * scale).collect(),
+    }
 }
 
 /// Places knot (r, c) at radius `R_r` along a direction blended from the opening's shape to the

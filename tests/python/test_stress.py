@@ -209,21 +209,13 @@ def test_flow_speed_as_a_step(slave, speed):
     stress_step(s, {"flow.x": speed}, expect="ok")
 
 
-LOW_SPEED_BUG = pytest.mark.xfail(
-    strict=True,
-    reason="bug: a cold start at a low flow hits the iteration cap (small net: 0.01-0.05 m/s; "
-    "`codend solve` too): like stiff twines, the stiffness-to-load ratio k1 / (D0 (U/Uref)^2) "
-    "is above ~1e7",
-)
-
-
-@pytest.mark.parametrize(
-    "speed",
-    [pytest.param(u, marks=LOW_SPEED_BUG) if u == 0.01 else u for u in SPEEDS + [0.01]],
-)
+@pytest.mark.parametrize("speed", SPEEDS + [0.01, 0.05])
 def test_flow_speed_from_a_cold_start(slave, speed):
-    # The circle in axial flow has its axisymmetric equilibrium at every speed.
-    stress_init(slave, {"flow.x": speed}, expect="ok")
+    # The circle in axial flow has its axisymmetric equilibrium at every speed: its guess (by
+    # continuation in the law's stiffness at low speed, where the loads are tiny) is it.
+    s = stress_init(slave, {"flow.x": speed}, expect="ok")
+    if speed > 0.0:
+        assert s["solver.iterations"] == 0
 
 
 YAWS = {
@@ -319,17 +311,13 @@ def test_a_soft_k1_under_the_paper_k2_k3_is_refused_as_a_softening_law(slave, k1
     assert "bad twine law" in check_failure(status, logged, "fmi2ExitInitializationMode")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: a circle with stiff twines (linear k1 >= 3e5 N on the small net) reaches no "
-    "first equilibrium: the initial guess is 0.55 N off at k1 = 1e6 and Newton wanders for 200 "
-    "iterations (residual 60-800 N); `codend solve` fails the same way",
-)
 @pytest.mark.parametrize("k1", [1e6, 1e7])
 def test_a_circle_with_stiff_twines_reaches_its_equilibrium(slave, k1):
     # A circle in axial flow has an axisymmetric equilibrium for every k1 > 0 (the one-sector
-    # problem the initial guess solves); with k1 <= 1e5 N it is reached in 0 iterations.
-    stress_init(slave, {"twine.k1": k1, "twine.k2": 0.0, "twine.k3": 0.0}, expect="ok")
+    # problem the initial guess solves, by continuation in the law's stiffness where the law
+    # is stiff for its load): the guess is the equilibrium, no Newton iteration is needed.
+    s = stress_init(slave, {"twine.k1": k1, "twine.k2": 0.0, "twine.k3": 0.0}, expect="ok")
+    assert s["solver.iterations"] == 0
 
 
 # ---------------------------------------------------------------------------------------
