@@ -86,9 +86,12 @@ def test_catch_drag_is_the_pressure_on_the_front_circle(slave):
     r = s["catch.frontRadius"]
     n = 20
     polygon_factor = math.sin(2 * math.pi / n) / (2 * math.pi / n)
-    # The free knots' residuals (≤ 1e-6 N each) bound the balance of the opening force.
-    assert abs(s["drag.x"] - p * math.pi * r**2 * polygon_factor) <= free_knots(20, 10) * 1e-6
-    assert abs(s["drag.y"]) < 1e-6 and abs(s["drag.z"]) < 1e-6
+    # The free knots' residuals (≤ 1e-6 N each) bound the balance of the opening force; by
+    # symmetry the sideways components vanish at the exact equilibrium, so the same bound
+    # holds for them (the solve is symmetric only up to its stopping rule).
+    balance = free_knots(20, 10) * 1e-6
+    assert abs(s["drag.x"] - p * math.pi * r**2 * polygon_factor) <= balance
+    assert abs(s["drag.y"]) <= balance and abs(s["drag.z"]) <= balance
 
 
 def test_bad_catch_input_is_an_error_and_the_state_is_kept(slave):
