@@ -1,4 +1,4 @@
-//! A capturing FMI logger shared by the in-process C-ABI tests (`tests/fmi_abi.rs`,
+//! A capturing FMI logger shared by the in-process C-ABI tests (`tests/fmi_abi*.rs`,
 //! `tests/fmi_fuzz.rs`).
 //!
 //! Stable Rust cannot define a C-variadic function, so the logger is a plain six-argument

@@ -1,4 +1,4 @@
-//! A small in-process master for the C-ABI tests (`tests/fmi_abi.rs`, `tests/fmi_states.rs`):
+//! A small in-process master for the C-ABI tests (`tests/fmi_abi*.rs`, `tests/fmi_states.rs`):
 //! one instance with a capturing logger, typed getters and setters by variable name, the
 //! life cycle, FMU states and their bytes.
 
