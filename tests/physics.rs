@@ -7,175 +7,34 @@
 //! modulus μ = λ_min(Hessian), so a point with gradient g is within |g|₂/μ of the exact
 //! equilibrium. For the paper net μ is estimated by inverse iteration with the library's sparse
 //! Cholesky; a further Newton step from the equilibrium estimates the actual error.
+//!
+//! Helpers: the solved scenes, their error estimates and the force-balance checks
+//! (`physics/solved.rs`), the symmetry checks (`physics/symmetry.rs`), and the twines and
+//! chains solved by hand (`physics/chains.rs`).
 
+#[path = "physics/chains.rs"]
+mod chains;
 mod common;
+#[path = "physics/solved.rs"]
+mod solved;
+#[path = "physics/symmetry.rs"]
+mod symmetry;
 
+use chains::{chain, check_chain, laws};
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy, TwineLaw};
-use codend::net::{Codend, CodendSpec, Net, NetFile, Opening, Twine};
-use codend::scene::{NetSource, Outputs, Scene, SceneConfig};
-use codend::solver::SparseCholesky;
+use codend::net::{CodendSpec, Net, NetFile, Opening, Twine};
+use codend::scene::{NetSource, Scene, SceneConfig};
 use common::{
-    gradient, hand_stiffness, hand_tension, json_vector, norm, positions_of, run_newton,
-    stretch_by_bisection,
+    gradient, hand_stiffness, json_vector, norm, positions_of, run_newton, stretch_by_bisection,
 };
 use nalgebra::Vector3;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use std::f64::consts::PI;
-use std::sync::OnceLock;
-
-/// Solver tolerance of the paper scenes here, N: small enough that the force-balance bound
-/// `n_free · residual` (10,301 free knots) stays below 1e-6 of the 309 N load.
-const PAPER_TOL: f64 = 1e-8;
-
-/// Largest nodal residual of the independent reference solutions, N (the file's "about").
-const REFERENCE_RESIDUAL: f64 = 2e-10;
-
-const EXACT: SlackStiffness = SlackStiffness {
-    axial_fraction: 0.0,
-    sideways_fraction: 0.0,
+use solved::{
+    check_force_balance, check_paper_applied_load, paper, solve, EXACT, PAPER_TOL,
+    REFERENCE_RESIDUAL,
 };
-
-/// A solved scene, kept for all tests of this binary (the paper net takes seconds).
-struct Solved {
-    codend: Codend,
-    law: TwineLaw,
-    loads: LoadModel,
-    positions: Vec<Vector3<f64>>,
-    outputs: Outputs,
-}
-
-fn solve(config: &SceneConfig) -> Solved {
-    let scene = Scene::new(config, None).unwrap_or_else(|e| panic!("{config:?}: {e}"));
-    let report = scene.last_report();
-    assert!(report.converged, "{report:?}");
-    Solved {
-        codend: scene.codend().expect("a generated cod-end").clone(),
-        law: scene.law().clone(),
-        loads: config.loads,
-        positions: scene.positions().to_vec(),
-        outputs: scene.outputs().clone(),
-    }
-}
-
-fn paper(name: &str) -> &'static Solved {
-    static CIRCLE: OnceLock<Solved> = OnceLock::new();
-    static ELLIPSE: OnceLock<Solved> = OnceLock::new();
-    static SQUARE: OnceLock<Solved> = OnceLock::new();
-    static FOUR_KNOTS: OnceLock<Solved> = OnceLock::new();
-    let cell = match name {
-        "paper-circle" => &CIRCLE,
-        "paper-ellipse" => &ELLIPSE,
-        "paper-square" => &SQUARE,
-        "paper-four-knots" => &FOUR_KNOTS,
-        _ => panic!("unknown scene {name}"),
-    };
-    cell.get_or_init(|| {
-        let mut config = SceneConfig::builtin(name).expect("built-in scene");
-        config.solver.tolerance = PAPER_TOL;
-        solve(&config)
-    })
-}
-
-impl Solved {
-    fn net(&self) -> &Net {
-        &self.codend.net
-    }
-
-    fn free_count(&self) -> usize {
-        self.net().free_count()
-    }
-
-    /// Per-node loads of the scene at 1 m/s along x.
-    fn node_loads(&self) -> Vec<Vector3<f64>> {
-        let net = self.net();
-        let radial: Vec<_> = (0..net.nodes.len())
-            .map(|i| self.codend.radial_direction(i))
-            .collect();
-        let mut out = vec![Vector3::zeros(); net.nodes.len()];
-        self.loads.nodal_loads(net, &radial, Vector3::x(), &mut out);
-        out
-    }
-
-    /// The exact energy (no slack regularisation) referenced at the equilibrium.
-    fn energy_here(&self) -> TotalEnergy {
-        let mut e = TotalEnergy::new(self.net(), self.law.clone(), EXACT);
-        e.set_reference(&self.positions);
-        e.set_loads(&self.node_loads());
-        e
-    }
-
-    /// (|g|₂ in N, μ in N/m, largest nodal move of one further Newton step in m).
-    fn error_estimate(&self) -> (f64, f64, f64) {
-        let energy = self.energy_here();
-        let n = energy.dim();
-        let zero = vec![0.0; n];
-        let g = gradient(&energy, &zero);
-        let p = energy.pattern();
-        let mut values = vec![0.0; p.row_idx.len()];
-        energy.hessian_values(&zero, &mut values);
-        let mut chol = SparseCholesky::new(n, &p.col_ptr, &p.row_idx).expect("analysis");
-        chol.factorise(&values)
-            .expect("the Hessian at a taut equilibrium is positive definite");
-        let mut step: Vec<f64> = g.iter().map(|v| -v).collect();
-        chol.solve_in_place(&mut step);
-        let moved = TotalEnergy::max_nodal_force(&step);
-        // Inverse iteration: converges to 1/λ_min of H⁻¹; 60 steps settle it to ~1e-10 on
-        // these nets (ratio of the two smallest eigenvalues well away from 1).
-        let mut v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1000) as f64 - 499.5).collect();
-        let mut mu = f64::INFINITY;
-        for _ in 0..60 {
-            let length = norm(&v);
-            v.iter_mut().for_each(|x| *x /= length);
-            let mut w = v.clone();
-            chol.solve_in_place(&mut w);
-            mu = 1.0 / w.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>();
-            v = w;
-        }
-        (norm(&g), mu, moved)
-    }
-
-    fn slack_count(&self) -> usize {
-        common::stretches(self.net(), &self.positions)
-            .iter()
-            .filter(|&&t| t <= 1.0)
-            .count()
-    }
-}
-
-/// Checks opening force = applied load: exactly `Σ_free g_i = F_opening − F_applied`, so the
-/// gap is at most `n_free · residual`; and relative 1e-6 as the issue asks.
-fn check_force_balance(s: &Solved, what: &str) {
-    let o = &s.outputs;
-    let gap = (o.opening_force - o.applied_load).norm();
-    let nf = s.free_count() as f64;
-    // The identity's bound, plus rounding of a sum of ~2e4 twine pulls of ≲ 40 N (ε·2e4·40).
-    let bound = nf * o.residual + 1e-10;
-    assert!(
-        gap <= bound,
-        "{what}: |F_opening − F_applied| = {gap:e} N > n_free·residual = {bound:e} N"
-    );
-    let relative = gap / o.applied_load.norm();
-    assert!(
-        relative <= 1e-6,
-        "{what}: opening force {:?} vs applied load {:?} (relative {relative:e})",
-        o.opening_force,
-        o.applied_load
-    );
-}
-
-/// The paper's applied load, independently: 0.03 N drag on each free knot along x, and the
-/// lift (radial, 0.016 N) cancels over the symmetric knots.
-fn check_paper_applied_load(s: &Solved, what: &str) {
-    let nf = s.free_count() as f64;
-    let expected = Vector3::new(0.03 * nf, 0.0, 0.0);
-    // Sums of 10,301 terms of ≤ 0.034 N: rounding ≲ 1e-12 N.
-    assert!(
-        (s.outputs.applied_load - expected).norm() <= 1e-9,
-        "{what}: applied load {:?}, expected {expected:?}",
-        s.outputs.applied_load
-    );
-}
+use symmetry::{check_rows_axisymmetric, mirror};
 
 #[test]
 fn opening_force_balances_the_load_paper_circle() {
@@ -232,52 +91,6 @@ fn opening_force_balances_per_twine_drag() {
     check_force_balance(&s, "paper-circle with per-twine drag");
 }
 
-/// Asserts every knot of each row at one radius and one x, within `tol` m.
-fn check_rows_axisymmetric(codend: &Codend, positions: &[Vector3<f64>], tol: f64, what: &str) {
-    let n = codend.spec.meshes_around;
-    for r in 0..codend.spec.rows() {
-        let row = &positions[r * n..(r + 1) * n];
-        let radius = |p: &Vector3<f64>| p.y.hypot(p.z);
-        let (rmin, rmax) = row
-            .iter()
-            .map(radius)
-            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-        let (xmin, xmax) = row
-            .iter()
-            .map(|p| p.x)
-            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-        assert!(
-            rmax - rmin <= tol,
-            "{what}: row {r} radii spread {:e} m",
-            rmax - rmin
-        );
-        assert!(
-            xmax - xmin <= tol,
-            "{what}: row {r} x spread {:e} m",
-            xmax - xmin
-        );
-        // And each knot at its own angle 2πu(r, c).
-        for c in 0..n {
-            let p = row[c];
-            let u = codend.angle[r * n + c];
-            let expected = Vector3::new(
-                p.x,
-                radius(&p) * (2.0 * PI * u).cos(),
-                radius(&p) * (2.0 * PI * u).sin(),
-            );
-            assert!(
-                (p - expected).norm() <= tol,
-                "{what}: knot ({r}, {c}) off its angle"
-            );
-        }
-    }
-    let cod = positions[codend.codend_node];
-    assert!(
-        cod.y.hypot(cod.z) <= tol,
-        "{what}: cod-end off the axis: {cod:?}"
-    );
-}
-
 #[test]
 fn paper_circle_is_axisymmetric() {
     let s = paper("paper-circle");
@@ -323,18 +136,6 @@ fn small_circle_from_an_asymmetric_start_is_axisymmetric() {
     // over that distance); two knots of a row can differ by twice that.
     let bound = 2.0 * 2.0 * norm(&gradient(&energy, &z)) / mu;
     check_rows_axisymmetric(&codend, &x, bound.max(1e-13), "small circle");
-}
-
-/// Id of the mirror image of knot (r, c) under z → −z (u → −u), or y → −y (u → ½ − u).
-fn mirror(codend: &Codend, i: usize, flip_y: bool) -> usize {
-    if i == codend.codend_node {
-        return i;
-    }
-    let n = codend.spec.meshes_around as i64;
-    let (r, c) = ((i as i64) / n, (i as i64) % n);
-    // u = (c − r/2)/N; −u ↔ c' = r − c; ½ − u ↔ c' = N/2 + r − c (N even).
-    let c2 = if flip_y { n / 2 + r - c } else { r - c };
-    (r * n + c2.rem_euclid(n)) as usize
 }
 
 #[test]
@@ -390,15 +191,6 @@ fn circle_initial_configuration_is_already_its_equilibrium() {
     }
 }
 
-/// Laws of the single-twine and chain tests, N.
-fn laws() -> Vec<Vec<f64>> {
-    vec![
-        vec![2777.0],
-        TwineLaw::paper().k,
-        vec![1000.0, 2.0e4, 3.0e5, 1.0e6],
-    ]
-}
-
 #[test]
 fn single_twine_has_the_stretch_of_the_law() {
     let mut rng = SmallRng::seed_from_u64(7);
@@ -450,58 +242,6 @@ fn single_twine_has_the_stretch_of_the_law() {
                 "sideways {side:e} m"
             );
         }
-    }
-}
-
-/// A straight chain of `loads.len()` twines from a fixed node along `dir`, with rest lengths
-/// from `rng`, each free node j (1-based) loaded by `loads[j−1] · dir`.
-fn chain(dir: Vector3<f64>, loads: &[f64], rng: &mut SmallRng) -> Net {
-    let k = loads.len();
-    let rest: Vec<f64> = (0..k).map(|_| rng.gen_range(0.02..0.1)).collect();
-    let mut nodes = vec![Vector3::new(0.1, -0.2, 0.3)];
-    for l in &rest {
-        let last = *nodes.last().unwrap();
-        nodes.push(last + dir * (1.001 * l));
-    }
-    let twines = (0..k)
-        .map(|i| Twine {
-            a: i,
-            b: i + 1,
-            rest_length: rest[i],
-        })
-        .collect();
-    let mut fixed = vec![false; k + 1];
-    fixed[0] = true;
-    let mut per_node = vec![Vector3::zeros()];
-    per_node.extend(loads.iter().map(|f| dir * *f));
-    Net::new(nodes, twines, fixed, Some(per_node)).expect("a chain")
-}
-
-/// Twine i carries the loads beyond it: S_i = Σ_{j > i} F_j, N.
-fn carried(loads: &[f64]) -> Vec<f64> {
-    (0..loads.len()).map(|i| loads[i..].iter().sum()).collect()
-}
-
-fn check_chain(
-    net: &Net,
-    positions: &[Vector3<f64>],
-    k: &[f64],
-    loads: &[f64],
-    tol: f64,
-    what: &str,
-) {
-    let carried = carried(loads);
-    for (i, t) in net.twines.iter().enumerate() {
-        let stretch = (positions[t.b] - positions[t.a]).norm() / t.rest_length;
-        let expected = stretch_by_bisection(k, carried[i]);
-        // Twine i's tension is off by at most the residuals of the nodes beyond it.
-        let allowed = (loads.len() as f64) * tol / hand_stiffness(k, expected) + 8.0 * f64::EPSILON;
-        assert!(
-            (stretch - expected).abs() <= allowed,
-            "{what}, twine {i}: stretch {stretch}, by hand {expected} for {} N (±{allowed:e})",
-            carried[i]
-        );
-        assert!((hand_tension(k, expected) - carried[i]).abs() <= 1e-9 * carried[i]);
     }
 }
 
