@@ -25,17 +25,21 @@
 //! 10,000-step run on a 12×6 net. `CODEND_STRESS=long` (~8 min): the sweeps on the paper's
 //! 100×52 net as well, more laws and directions, a 4° yaw ramp to reversed flow, an ellipse on
 //! 400×200, and 10,000-step runs on 20×10 and on the paper net. `-- --nocapture` prints each
-//! case's time. Helpers: `stress/support.rs`; the long run: `stress/long_run.rs`.
+//! case's time. Helpers: `stress/support.rs`; the checks of the sweeps: `stress/checks.rs`; the
+//! long run: `stress/long_run.rs`.
 
 #[path = "address_space/mod.rs"]
 mod address_space;
 #[path = "stress/budgets.rs"]
 mod budgets;
+#[path = "stress/checks.rs"]
+mod checks;
 #[path = "stress/long_run.rs"]
 mod long_run;
 #[path = "stress/support.rs"]
 mod support;
 
+use checks::{check_direction, check_law, check_on_axis, check_reach_bound, check_speed};
 use codend::model::TwineLaw;
 use codend::net::{CodendSpec, Opening};
 use codend::scene::{Inputs, Scene, SolverSettings};
@@ -55,31 +59,6 @@ fn sweep_nets() -> Vec<CodendSpec> {
 
 fn name(spec: &CodendSpec) -> String {
     format!("{}x{}", spec.meshes_around, spec.meshes_along)
-}
-
-/// The cod-end is `2M` twines from the opening, so no further along x than `2M l0 t_max`
-/// (1e-12 relative for the rounding of the stretches).
-fn check_reach_bound(scene: &Scene, what: &str) {
-    let spec = scene.codend().expect("a generated cod-end").spec;
-    let o = scene.outputs();
-    let bound = spec.rows() as f64 * spec.mesh_side * o.max_stretch * (1.0 + 1e-12);
-    assert!(
-        o.codend.norm() <= bound,
-        "{what}: cod-end at {:?}, beyond the {bound} m its twines reach",
-        o.codend
-    );
-}
-
-/// With a mirror-symmetric opening and load, the unique (certified) equilibrium is symmetric:
-/// the cod-end node, which each mirror maps onto itself, lies on the axis.
-fn check_on_axis(scene: &Scene, what: &str) {
-    if let Some(d) = distance_bound(scene) {
-        let c = scene.outputs().codend;
-        assert!(
-            c.y.abs() <= d && c.z.abs() <= d,
-            "{what}: cod-end {c:?} off the axis by more than the error bound {d:e} m"
-        );
-    }
 }
 
 #[test]
@@ -140,26 +119,6 @@ fn cold_solves_at_low_flow_speeds() {
         check_speed(&scene, &what);
         // The circle's guess is its equilibrium: no full Newton step needed (README).
         assert_eq!(scene.last_report().iterations, 0, "{what}");
-    }
-}
-
-fn check_speed(scene: &Scene, what: &str) {
-    check_reach_bound(scene, what);
-    if scene.inputs().flow == Vector3::zeros() {
-        // No flow, no load at all: the equilibrium is the unloaded net (balance: F ≈ 0).
-        let o = scene.outputs();
-        assert_eq!(o.applied_load, Vector3::zeros(), "{what}");
-        // Only twine energy is left, and it is never negative.
-        assert!(
-            o.energy >= 0.0,
-            "{what}: energy {} J without loads",
-            o.energy
-        );
-        let n_free = scene.net().free_count() as f64;
-        assert!(
-            o.opening_force.norm() <= n_free * o.residual,
-            "{what}: {o:?}"
-        );
     }
 }
 
@@ -226,26 +185,6 @@ fn flow_directions_axial_yawed_and_reversed() {
             check_direction(&scene, 180.0, &paper_axial, "100x52 reversed");
         }
     }
-}
-
-fn check_direction(scene: &Scene, deg: f64, axial_scene: &Scene, what: &str) {
-    let x = scene.outputs().codend.x;
-    if deg == 180.0 {
-        // Reversed flow is the axial problem mirrored in the opening plane.
-        assert!(
-            x < 0.0,
-            "{what}: cod-end x = {x} m; reversed flow must blow it through"
-        );
-        check_same_equilibrium(scene, axial_scene, mirror_x, what);
-    } else if deg == 90.0 {
-        // Flow in the opening plane: the problem is its own mirror image.
-        check_same_equilibrium(scene, scene, mirror_x, what);
-    } else if (deg - 90.0).abs() > 10.0 {
-        // The net trails downstream of its opening.
-        let downstream = deg.to_radians().cos().signum();
-        assert!(x * downstream > 0.0, "{what}: cod-end x = {x} m at {deg}°");
-    }
-    check_reach_bound(scene, what);
 }
 
 #[test]
@@ -415,33 +354,6 @@ fn stiff_laws_solve_cold_on_the_circle() {
         let scene = build(&c, Converges, &what).unwrap();
         check_law(&scene, &law, &what);
     }
-}
-
-/// The largest tension is the law's tension at the largest stretch (by hand, (2.7)).
-fn check_law(scene: &Scene, law: &TwineLaw, what: &str) {
-    let o = scene.outputs();
-    let s = (o.max_stretch - 1.0).max(0.0);
-    let by_hand: f64 = law
-        .k
-        .iter()
-        .enumerate()
-        .map(|(p, k)| k * s.powi(p as i32 + 1))
-        .sum();
-    // The strain s = t − 1 carries ε of the stretch t: a tension error ≲ 4ε·t·Σ p|k_p|.
-    let k_sum: f64 = law
-        .k
-        .iter()
-        .enumerate()
-        .map(|(p, k)| (p + 1) as f64 * k.abs())
-        .sum();
-    let bound = 4.0 * EPS * o.max_stretch * k_sum + 4.0 * EPS * o.max_tension;
-    assert!(
-        (o.max_tension - by_hand).abs() <= bound,
-        "{what}: max tension {} N at stretch {}, the law gives {by_hand} N",
-        o.max_tension,
-        o.max_stretch
-    );
-    check_reach_bound(scene, what);
 }
 
 #[test]
