@@ -43,6 +43,7 @@ fn config(name: &str, quick: bool) -> SceneConfig {
 
 fn method_name(m: FollowerMethod) -> &'static str {
     match m {
+        FollowerMethod::Corrector => "frozen loads, then the corrector",
         FollowerMethod::NewtonKrylov => "Newton–Krylov",
         FollowerMethod::Picard => "fixed point",
     }
@@ -85,7 +86,11 @@ fn main() {
         ),
     ];
     let tolerances = [1e-3, 1e-6];
-    let methods = [FollowerMethod::NewtonKrylov, FollowerMethod::Picard];
+    let methods = [
+        FollowerMethod::Corrector,
+        FollowerMethod::NewtonKrylov,
+        FollowerMethod::Picard,
+    ];
     let mut rows = Vec::new();
     for &(name, cases) in scenes {
         let base = config(name, quick);

@@ -256,24 +256,30 @@ fn drag_follows_the_opening_and_the_flow_direction() {
 }
 
 #[test]
-fn newton_krylov_and_the_fixed_point_reach_the_same_equilibrium() {
+fn the_corrector_newton_krylov_and_the_fixed_point_reach_the_same_equilibrium() {
     let opening = Opening::Ellipse { a: 0.4, b: 0.25 };
     let mut a = config(opening, LoadModel::morison(), 3.0);
     a.solver.tolerance = 1e-9;
     let mut b = a.clone();
+    let mut c = a.clone();
     b.solver.follower_method = FollowerMethod::Picard;
     a.solver.follower_method = FollowerMethod::NewtonKrylov;
-    let (a, b) = (solved(&a), solved(&b));
-    let gap = a
-        .positions()
-        .iter()
-        .zip(b.positions())
-        .map(|(p, q)| (p - q).norm())
-        .fold(0.0, f64::max);
-    // Both stop at 1e-9 N; with sideways stiffness ≳ 1 N/m the positions agree to ~1e-9 m.
+    c.solver.follower_method = FollowerMethod::Corrector;
+    let (a, b, c) = (solved(&a), solved(&b), solved(&c));
+    let gap = |p: &Scene, q: &Scene| {
+        p.positions()
+            .iter()
+            .zip(q.positions())
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max)
+    };
+    // All stop at 1e-9 N; with sideways stiffness ≳ 1 N/m the positions agree to ~1e-9 m.
     // 1e-6 m leaves room for the softest (barely taut) knots.
-    assert!(gap < 1e-6, "{gap}");
-    assert!(a.last_report().load_updates > 0 && b.last_report().load_updates > 0);
+    assert!(gap(&a, &b) < 1e-6, "{}", gap(&a, &b));
+    assert!(gap(&c, &b) < 1e-6, "{}", gap(&c, &b));
+    for s in [&a, &b, &c] {
+        assert!(s.last_report().load_updates > 0);
+    }
 }
 
 #[test]

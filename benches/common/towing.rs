@@ -4,7 +4,8 @@
 use codend::model::LoadModel;
 use codend::net::{CodendSpec, Opening};
 use codend::scene::{
-    CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolveReport, SolverSettings, StepMethod,
+    CatchSettings, FollowerMethod, Inputs, NetSource, Scene, SceneConfig, SolveReport,
+    SolverSettings, StepMethod,
 };
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -261,6 +262,12 @@ impl Scenario {
             },
             solver: SolverSettings {
                 step_method: self.method,
+                // The previous method whole: its minimisation path under loads that follow the
+                // net was the fixed point and Newton–Krylov.
+                follower_method: match self.method {
+                    StepMethod::Minimise => FollowerMethod::NewtonKrylov,
+                    _ => FollowerMethod::default(),
+                },
                 ..Default::default()
             },
             ..Default::default()

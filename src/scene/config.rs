@@ -56,8 +56,14 @@ pub enum Method {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum FollowerMethod {
-    /// Inexact Newton on the residual, GMRES preconditioned by the elastic Hessian's Cholesky.
+    /// The minimiser under the loads frozen at the guess, then the warm steps' corrector
+    /// (Newton on the residual with the exact Jacobian, flexible GMRES, the work line search);
+    /// where it fails, `NewtonKrylov`'s path.
     #[default]
+    Corrector,
+    /// The fixed point first, then inexact Newton on the residual (GMRES preconditioned by the
+    /// elastic Hessian's Cholesky, pseudo-transient continuation): the default before
+    /// `Corrector`, kept as the benchmarks' baseline.
     NewtonKrylov,
     /// Fixed point: minimise under loads frozen at the current shape, re-evaluate, repeat.
     Picard,
@@ -117,7 +123,7 @@ impl Default for SolverSettings {
             max_iterations: 200,
             max_continuation_depth: 5,
             max_load_updates: 500,
-            follower_method: FollowerMethod::NewtonKrylov,
+            follower_method: FollowerMethod::Corrector,
             step_method: StepMethod::PredictorCorrector,
             memory_limit_mb: super::budget::DEFAULT_MEMORY_LIMIT_MB,
             max_seconds: 0.0,

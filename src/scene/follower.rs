@@ -2,7 +2,10 @@
 //! follow the net (Morison drag, the catch) and the equilibrium is no energy minimum — the
 //! residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of two methods:
 //!
-//! - [`FollowerMethod::NewtonKrylov`] (default): inexact Newton on `R` with the non-symmetric
+//! - [`FollowerMethod::Corrector`] (default): the minimiser under the loads frozen at the guess,
+//!   then the warm steps' corrector from there (`corrector.rs`: Newton on `R` with the exact
+//!   Jacobian, the work line search); where that fails, the `NewtonKrylov` path below.
+//! - [`FollowerMethod::NewtonKrylov`] (the default before): inexact Newton on `R` with the non-symmetric
 //!   Jacobian `J = H_el − ∂f/∂x`, GMRES preconditioned by the Cholesky factor of the elastic
 //!   Hessian `H_el`. Quadratic-ish convergence: the load Jacobian is *not* small beside the
 //!   net's sideways stiffness (both scale with U²), so the fixed point below contracts slowly.
@@ -233,8 +236,11 @@ impl Scene {
             total.residual = residual;
             return Ok(());
         }
-        let newton_krylov = self.settings.follower_method == FollowerMethod::NewtonKrylov;
-        if newton_krylov && self.corrector_from_frozen_loads(target, residual, total, progress)? {
+        let method = self.settings.follower_method;
+        let newton_krylov = method != FollowerMethod::Picard;
+        if method == FollowerMethod::Corrector
+            && self.corrector_from_frozen_loads(target, residual, total, progress)?
+        {
             return Ok(());
         }
         residual = self.true_residual();
