@@ -7,89 +7,24 @@ use crate::common::median;
 use crate::problem::{codend_spec, Problem};
 use crate::runs::guess_of;
 use crate::{Mode, PAPER_MESHES_ALONG};
-use codend::model::{AxisymmetricCodend, LoadModel};
-use codend::net::{Codend, CONE_STRETCH};
+use codend::net::Codend;
 use codend::scene::{Scene, SceneConfig};
-use codend::solver::{Newton, NewtonParams, Objective, SparseCholesky, SparseHessian};
+use codend::solver::SparseCholesky;
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-/// The one-sector problem of the initial guess, as the solvers see it (as src/scene/initial.rs).
-struct Sector<'a>(&'a AxisymmetricCodend);
-
-impl Objective for Sector<'_> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn value(&mut self, x: &[f64]) -> f64 {
-        self.0.value(x)
-    }
-    fn value_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
-        self.0.value_gradient(x, g)
-    }
-    fn residual(&self, g: &[f64]) -> f64 {
-        self.0.max_knot_force(g)
-    }
-}
-
-impl SparseHessian for Sector<'_> {
-    fn hessian_pattern(&self) -> (&[usize], &[usize]) {
-        self.0.pattern()
-    }
-    fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.0.hessian_values(x, values)
-    }
-}
-
-/// The sector solve of the initial guess on its own (1e-9 N, from its cone), s.
-fn sector_solve(config: &SceneConfig) -> f64 {
+/// The library's initial guess on its own (`codend::scene::initial_guess`: the sector solve to
+/// 1e-9 N, by continuation in the law's stiffness where it is stiff for its load, and its
+/// mapping onto the net), s.
+fn initial_guess(config: &SceneConfig) -> f64 {
     let codend = Codend::new(codend_spec(config), config.opening).expect("cod-end");
-    let points = codend.opening_positions();
-    let perimeter: f64 = (0..points.len())
-        .map(|c| (points[(c + 1) % points.len()] - points[c]).norm())
-        .sum();
-    // As src/scene/initial.rs: a circle's own radius, else the equal-perimeter circle's.
-    let radius = match config.opening {
-        codend::net::Opening::Ellipse { a, b } if a == b => a,
-        _ => perimeter / (2.0 * std::f64::consts::PI),
-    };
-    let (axial, radial) = match config.loads {
-        LoadModel::Paper {
-            drag_per_knot,
-            lift_per_knot,
-            reference_speed,
-        } => {
-            let s = (Vector3::from(config.flow).norm() / reference_speed).powi(2);
-            (drag_per_knot * s, lift_per_knot * s)
-        }
-        _ => panic!("the benchmark uses the paper's loads"),
-    };
+    let speed = Vector3::from(config.flow).norm();
     let t = Instant::now();
-    let problem = AxisymmetricCodend::new(
-        codend.spec.meshes_around,
-        codend.spec.rows(),
-        codend.spec.mesh_side,
-        radius,
-        config.law.clone(),
-        axial,
-        radial,
-    );
-    let mut z = problem.cone(CONE_STRETCH);
-    let mut sector = Sector(&problem);
-    let mut newton = Newton::new(&sector).expect("sector pattern");
-    let params = NewtonParams {
-        tolerance: 1e-9,
-        max_iterations: 500,
-        ..Default::default()
-    };
-    let report = newton.minimise(&mut sector, &mut z, &params, |_| {});
-    assert!(
-        report.termination.converged(),
-        "sector solve: {}",
-        report.termination
-    );
-    t.elapsed().as_secs_f64()
+    let guess = codend::scene::initial_guess(&codend, &config.law, &config.loads, speed);
+    let elapsed = t.elapsed().as_secs_f64();
+    assert_eq!(guess.len(), codend.net.nodes.len());
+    elapsed
 }
 
 /// Where the time of a cold solve and of a warm step goes on the paper circle, and the lower
@@ -119,7 +54,7 @@ pub fn profile_section(md: &mut String, mode: &Mode) {
     let energy_build = time(&mut || {
         problem.energy();
     });
-    let sector = median((0..repeats).map(|_| sector_solve(&config)).collect());
+    let sector = median((0..repeats).map(|_| initial_guess(&config)).collect());
     let guess = guess_of(&config);
     let mut energy = problem.energy();
     energy.set_reference(&guess);
@@ -160,9 +95,9 @@ pub fn profile_section(md: &mut String, mode: &Mode) {
          | `Scene::unsolved`: net, energy, sector guess, outputs of the guess | {} |\n\
          | of which building the net (`Codend::new`) | {} |\n\
          | of which the energy and its Hessian pattern (`TotalEnergy::new`) | {} |\n\
-         | of which the sector solve (~{} unknowns, Newton to 1e-9 N) | {} |\n\
+         | of which the initial guess: the sector solve (~{} unknowns, Newton to 1e-9 N) and its mapping onto the net (`scene::initial_guess`) | {} |\n\
          | of which the outputs of the guess (as the row below) | {} |\n\
-         | of which the rest: mapping the sector onto the net (`map_to_net`) | {} |\n\
+         | of which the rest (the scene's own set-up) | {} |\n\
          | one value + gradient evaluation | {} |\n\
          | one Hessian assembly | {} |\n\
          | symbolic analysis (AMD, supernodes; once per net) | {} |\n\
@@ -171,7 +106,7 @@ pub fn profile_section(md: &mut String, mode: &Mode) {
          | outputs (twine forces, nodal residual) | {} |\n\n\
          Lower bounds with this design: a cold solve costs at least the scene build, the \
          symbolic analysis (done before the first iteration even when none is needed) and one \
-         gradient: **{} ms** as the code stands, **{} ms** without the mapping; each Newton \
+         gradient: **{} ms** as the code stands, **{} ms** without the scene's own set-up; each Newton \
          step adds a Hessian, a factorisation, a solve and a gradient (**{} ms**). A warm step \
          needs at least one solve with a kept factorisation and two gradients (the step and the \
          check): **{} ms**; without a factorisation to reuse, one step more.\n",

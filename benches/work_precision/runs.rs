@@ -128,33 +128,6 @@ pub fn cold_run(
     minimise(&tracker, method, newton.as_mut(), cg_cap)
 }
 
-/// The warm-start guess of `Scene::update` (src/scene/geometry.rs `warm_start`): the previous
-/// equilibrium, y and z scaled by a factor blending from the opening's ratio at x = 0 to 1 at
-/// the far end, the fixed knots on the new opening.
-fn warm_start(previous: &[Vector3<f64>], from: (f64, f64), target: &Problem) -> Vec<Vector3<f64>> {
-    let mut out = previous.to_vec();
-    let to = target.size;
-    if to != from {
-        let (ra, rb) = (to.0 / from.0, to.1 / from.1);
-        let length = previous.iter().map(|p| p.x).fold(0.0, f64::max);
-        for (p, _) in out.iter_mut().zip(&target.net.fixed).filter(|(_, &f)| !f) {
-            let w = if length > 0.0 {
-                (1.0 - p.x / length).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            p.y *= 1.0 + (ra - 1.0) * w;
-            p.z *= 1.0 + (rb - 1.0) * w;
-        }
-    }
-    for (i, p) in out.iter_mut().enumerate() {
-        if target.net.fixed[i] {
-            *p = target.net.nodes[i];
-        }
-    }
-    out
-}
-
 /// A warm run: the time includes the warm-start guess, the loads at the new inputs and the
 /// solve — what `Scene::update` does. `newton` is the workspace as the scene holds it.
 pub fn warm_run(
@@ -167,7 +140,9 @@ pub fn warm_run(
     cg_cap: usize,
 ) -> Run {
     let t0 = Instant::now();
-    let guess = warm_start(base, base_size, target);
+    // The library's own warm-start guess (what `Scene::update` starts from).
+    let mut guess = Vec::new();
+    codend::scene::warm_start_guess(&target.net, base, base_size, target.size, &mut guess);
     let mut loads = vec![Vector3::zeros(); guess.len()];
     target
         .load_model

@@ -272,36 +272,48 @@ impl NetGeometry {
         }
     }
 
-    /// Warm-start guess after the opening moved from size `from` to the current one: the
-    /// previous equilibrium with y and z scaled by a factor blending from the opening's ratio
-    /// at x = 0 to 1 at the far end; the fixed nodes exactly on the new opening.
+    /// Warm-start guess after the opening moved from size `from` to the current one (see
+    /// [`warm_start_guess`]).
     pub fn warm_start(
         &self,
         previous: &[Vector3<f64>],
         from: (f64, f64),
         out: &mut Vec<Vector3<f64>>,
     ) {
-        out.clear();
-        out.extend_from_slice(previous);
-        let to = self.opening_size();
-        let net = self.net();
-        if to != from {
-            let (ra, rb) = (to.0 / from.0, to.1 / from.1);
-            let length = previous.iter().map(|p| p.x).fold(0.0, f64::max);
-            for (p, _) in out.iter_mut().zip(&net.fixed).filter(|(_, &f)| !f) {
-                let w = if length > 0.0 {
-                    (1.0 - p.x / length).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                p.y *= 1.0 + (ra - 1.0) * w;
-                p.z *= 1.0 + (rb - 1.0) * w;
-            }
+        warm_start_guess(self.net(), previous, from, self.opening_size(), out);
+    }
+}
+
+/// Warm-start guess of `net` after its opening moved from size `from` to `to` (semi-axes, m):
+/// the previous equilibrium `previous` with y and z scaled by a factor blending from the
+/// opening's ratio at x = 0 to 1 at the far end; the fixed nodes exactly where `net` has them
+/// (on the new opening). Written into `out`. What `Scene::update` starts from on the
+/// minimisation path; public so that the benchmarks time the library's own guess.
+pub fn warm_start_guess(
+    net: &Net,
+    previous: &[Vector3<f64>],
+    from: (f64, f64),
+    to: (f64, f64),
+    out: &mut Vec<Vector3<f64>>,
+) {
+    out.clear();
+    out.extend_from_slice(previous);
+    if to != from {
+        let (ra, rb) = (to.0 / from.0, to.1 / from.1);
+        let length = previous.iter().map(|p| p.x).fold(0.0, f64::max);
+        for (p, _) in out.iter_mut().zip(&net.fixed).filter(|(_, &f)| !f) {
+            let w = if length > 0.0 {
+                (1.0 - p.x / length).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            p.y *= 1.0 + (ra - 1.0) * w;
+            p.z *= 1.0 + (rb - 1.0) * w;
         }
-        for (i, p) in out.iter_mut().enumerate() {
-            if net.fixed[i] {
-                *p = net.nodes[i];
-            }
+    }
+    for (i, p) in out.iter_mut().enumerate() {
+        if net.fixed[i] {
+            *p = net.nodes[i];
         }
     }
 }

@@ -164,6 +164,19 @@ fn equivalent_radius(codend: &Codend) -> f64 {
     perimeter / (2.0 * n * (PI / n).sin())
 }
 
+/// The initial guess of a diamond cod-end under `law` and dead or follower `loads` at flow
+/// speed `speed` (m/s) along its axis, without catch: what a cold solve starts from (the sector
+/// solve, by continuation in the law's stiffness where it is stiff for its load, mapped onto
+/// the net). Public so that the benchmarks time the library's own guess.
+pub fn initial_guess(
+    codend: &Codend,
+    law: &TwineLaw,
+    loads: &LoadModel,
+    speed: f64,
+) -> Vec<Vector3<f64>> {
+    initial_configuration(codend, law, loads, None, speed, None)
+}
+
 /// The initial configuration for `codend` under `loads` and the catch pressure `catch`
 /// (region, Pa) at flow speed `speed` (m/s); the paper's cone when the sector solve does not
 /// converge, or does not by the `deadline`.

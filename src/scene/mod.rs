@@ -30,6 +30,8 @@ pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMO
 pub use config::{
     CatchSettings, FollowerMethod, Method, NetSource, SceneConfig, SolverSettings, StepMethod,
 };
+pub use geometry::warm_start_guess;
+pub use initial::initial_guess;
 pub use scene_file::DEFAULT_KNOT_SIDE;
 pub use sensitivity::{OutputChange, Sensitivities};
 pub use state::{SceneState, StateError};
