@@ -1,15 +1,16 @@
 //! The equilibrium of a scene: one energy minimisation under dead loads, or — when the loads
 //! follow the net (Morison drag, the catch) and the equilibrium is no energy minimum — the
-//! residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of two methods:
+//! residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of three methods:
 //!
 //! - [`FollowerMethod::Corrector`] (default): the minimiser under the loads frozen at the guess,
 //!   then the warm steps' corrector from there (`corrector.rs`: Newton on `R` with the exact
 //!   Jacobian, the work line search); where that fails, the `NewtonKrylov` path below.
-//! - [`FollowerMethod::NewtonKrylov`] (the default before): inexact Newton on `R` with the non-symmetric
-//!   Jacobian `J = H_el − ∂f/∂x`, GMRES preconditioned by the Cholesky factor of the elastic
-//!   Hessian `H_el`. Quadratic-ish convergence: the load Jacobian is *not* small beside the
-//!   net's sideways stiffness (both scale with U²), so the fixed point below contracts slowly.
-//!   When its line search fails (far from equilibrium) one fixed-point update is made first.
+//! - [`FollowerMethod::NewtonKrylov`] (the default before): inexact Newton on `R` with the
+//!   non-symmetric Jacobian `J = H_el − ∂f/∂x`, GMRES preconditioned by the Cholesky factor of
+//!   the elastic Hessian `H_el`. Quadratic-ish convergence: the load Jacobian is *not* small
+//!   beside the net's sideways stiffness (both scale with U²), so the fixed point below
+//!   contracts slowly. When its line search fails (far from equilibrium) one fixed-point
+//!   update is made first.
 //! - [`FollowerMethod::Picard`]: freeze the loads at the current shape, minimise the energy
 //!   under them (warm, to a tolerance relative to the current residual), re-evaluate, repeat.
 //!   Kept as the simple, robust baseline of the benchmark.
@@ -238,12 +239,13 @@ impl Scene {
         }
         let method = self.settings.follower_method;
         let newton_krylov = method != FollowerMethod::Picard;
-        if method == FollowerMethod::Corrector
-            && self.corrector_from_frozen_loads(target, residual, total, progress)?
-        {
-            return Ok(());
+        if method == FollowerMethod::Corrector {
+            if self.corrector_from_frozen_loads(target, residual, total, progress)? {
+                return Ok(());
+            }
+            // The fixed point goes on from the frozen-load minimiser.
+            residual = self.true_residual();
         }
-        residual = self.true_residual();
         // The load-update budget is per sub-step: continuation halving gets a fresh one.
         let updates_before = total.load_updates;
         let mut start = residual;
@@ -277,10 +279,7 @@ impl Scene {
                     }
                 }
             }
-            let inner = (INNER_FORCING * residual).max(self.tolerance);
-            self.freeze_loads_and_minimise(inner, total, progress)?;
-            self.candidate_loads(target)?;
-            total.load_updates += 1;
+            self.fixed_point_update(target, residual, total, progress)?;
             let updated = self.true_residual();
             total.residual = updated;
             if !updated.is_finite() {
@@ -320,10 +319,7 @@ impl Scene {
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
-        let inner = (INNER_FORCING * residual).max(self.tolerance);
-        self.freeze_loads_and_minimise(inner, total, progress)?;
-        self.candidate_loads(target)?;
-        total.load_updates += 1;
+        self.fixed_point_update(target, residual, total, progress)?;
         // Where its workspace does not fit the memory limit, the fixed point alone.
         if self.iteration_budget == 0 || self.ensure_warm_step().is_err() {
             return Ok(false);
@@ -335,6 +331,23 @@ impl Scene {
         self.candidate = minimiser;
         self.candidate_loads(target)?;
         Ok(false)
+    }
+
+    /// One update of the fixed point from `self.candidate`, whose true residual is `residual`
+    /// (N): the minimiser under its loads frozen (to a tenth of that residual), and the loads
+    /// of `target` on the new shape in `self.node_loads`.
+    fn fixed_point_update(
+        &mut self,
+        target: &Inputs,
+        residual: f64,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<(), SceneError> {
+        let inner = (INNER_FORCING * residual).max(self.tolerance);
+        self.freeze_loads_and_minimise(inner, total, progress)?;
+        self.candidate_loads(target)?;
+        total.load_updates += 1;
+        Ok(())
     }
 
     /// Sets `self.node_loads` to the loads of `target` on `self.candidate`.
