@@ -378,3 +378,21 @@ fn warm_steps_under_morison_and_catch_match_cold_solves() {
         assert!(gap < 1e-5, "{speed} {blocked}: {gap}");
     }
 }
+
+/// A solve that says it converged reports a true residual (recomputed from absolute positions)
+/// within the tolerance. On `morison-ellipse` the corrector's own measure (in displacements)
+/// met 1e-6 N while the true residual was 1.0004e-6 N, and the report said converged.
+#[test]
+fn a_converged_follower_solve_reports_a_residual_within_the_tolerance() {
+    let config = SceneConfig::builtin("morison-ellipse").expect("a built-in scene");
+    let scene = solved(&config);
+    let report = scene.last_report();
+    assert!(
+        report.residual <= config.solver.tolerance,
+        "reported converged at {} N over the tolerance {} N",
+        report.residual,
+        config.solver.tolerance
+    );
+    // And that residual is the scene's own, recomputed from the knots' positions.
+    assert_eq!(scene.outputs().residual, report.residual);
+}

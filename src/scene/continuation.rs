@@ -247,6 +247,35 @@ impl Scene {
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
+        // The corrector measures the residual in displacements from its reference; the report
+        // gives it recomputed from absolute positions, which rounds differently (seen: 1.0004e-6
+        // N against a 1e-6 N tolerance on morison-ellipse). When the two disagree on
+        // convergence, the corrector goes on from the new point to half the tolerance (so it
+        // takes at least one more Newton step, which leaves the rounding far below).
+        let mut tolerance = self.tolerance;
+        for _ in 0..=RESTARTS_ON_ROUNDING {
+            if !self.correct_once(target, tolerance, total, progress)? {
+                return Ok(false);
+            }
+            if total.residual <= self.tolerance {
+                return Ok(true);
+            }
+            total.termination = Termination::MaxIterations;
+            tolerance *= 0.5;
+        }
+        Ok(false)
+    }
+
+    /// One run of the corrector from `self.candidate` to `tolerance` (N), as `correct`; on
+    /// convergence `total.residual` is the true residual there, which may exceed the
+    /// tolerance by rounding.
+    fn correct_once(
+        &mut self,
+        target: &Inputs,
+        tolerance: f64,
+        total: &mut SolveReport,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<bool, SceneError> {
         self.ensure_warm_step()?;
         let warm = self.warm.as_mut().expect("built above");
         self.energy.set_reference(&self.candidate);
@@ -265,7 +294,7 @@ impl Scene {
         let defaults = CorrectorParams::default();
         let max_iterations = defaults.max_iterations.min(self.iteration_budget);
         let params = CorrectorParams {
-            tolerance: self.tolerance,
+            tolerance,
             max_iterations,
             deadline: self.deadline,
             ..defaults
@@ -305,6 +334,10 @@ impl Scene {
         Ok(report.termination.converged())
     }
 }
+
+/// How many times the corrector goes on when its own measure met the tolerance but the true
+/// residual, recomputed from absolute positions, did not (rounding; one is enough when seen).
+const RESTARTS_ON_ROUNDING: usize = 2;
 
 /// Whether `to` is a change from `from` the tangent predicts well under dead loads: a speed
 /// change of at most 30 %, a turn of the flow of at most 1°, each opening semi-axis within

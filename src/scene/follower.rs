@@ -265,7 +265,8 @@ impl Scene {
                 && (residual <= HAND_OVER * start || stalls > 0)
             {
                 match self.newton_krylov(target, total, progress)? {
-                    Termination::Converged => return Ok(()),
+                    // Its measure met the tolerance; the true residual must too (rounding).
+                    Termination::Converged if total.residual <= self.tolerance => return Ok(()),
                     Termination::NonFinite => {
                         total.termination = Termination::NonFinite;
                         return Err(SceneError::NotConverged(*total));
