@@ -8,7 +8,7 @@ mod common;
 
 use codend::model::{CyclicSector, KnotBending, LoadModel, SlackStiffness, TotalEnergy, TwineLaw};
 use codend::net::{Codend, CodendSpec, MeshType, Opening};
-use codend::scene::{CatchSettings, NetSource, Scene, SceneConfig};
+use codend::scene::{CatchSettings, ColdStart, NetSource, Scene, SceneConfig};
 use common::{gradient, positions_of, run_newton};
 use nalgebra::{Rotation3, Vector3};
 use rand::rngs::SmallRng;
@@ -475,5 +475,37 @@ fn every_family_tends_to_its_stiffness_free_equilibrium_as_k_b_vanishes() {
         }
         // The smallest stiffness moves no knot by more than a tenth of a millimetre.
         assert!(offsets[2] < 1e-4, "{}: {offsets:?}", mesh.name());
+    }
+}
+
+/// A cold T90 or square net on an ellipse goes through the equilibrium on the circle of radius
+/// √(ab) (`scene/cold.rs`): it reaches the equilibrium the direct solve from the guess on the
+/// ellipse reaches, and within the default iteration cap (the direct T90 solve needed 256).
+#[test]
+fn t90_and_square_on_an_ellipse_solve_cold_through_the_circle_to_the_same_equilibrium() {
+    for (mesh, a, b) in [(T90, 0.4, 0.3), (MeshType::Square, 0.3, 0.25)] {
+        let mut config = scene_config(mesh, spec(20, 10, 0.1), LoadModel::paper(), 0.0);
+        config.opening = Opening::Ellipse { a, b };
+        let mut direct = config.clone();
+        direct.solver.cold_start = ColdStart::Direct;
+        direct.solver.max_iterations = 1000;
+        let routed = Scene::new(&config, None).expect("converges within the default cap");
+        let report = routed.last_report();
+        assert!(report.converged && report.residual <= 1e-9, "{report:?}");
+        // The circle's solve and the warm step to the ellipse.
+        assert_eq!(report.substeps, 2, "{}: {report:?}", mesh.name());
+        let reference = Scene::new(&direct, None).expect("the direct solve converges");
+        assert_eq!(reference.last_report().substeps, 1);
+        // Dead loads on a convex energy (each W((t − 1)+) is convex and non-decreasing in a
+        // convex twine length): one equilibrium. Both stop at 1e-9 N a knot; over the softest
+        // sideways stiffness of these nets (twine tension over mesh side, ≳ 0.1 N/m) that is
+        // ≲ 1e-8 m (measured 2e-13 and 5e-10 m).
+        let gap = routed
+            .positions()
+            .iter()
+            .zip(reference.positions())
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        assert!(gap <= 1e-8, "{}: largest knot gap {gap:e} m", mesh.name());
     }
 }

@@ -83,6 +83,18 @@ pub enum StepMethod {
     Minimise,
 }
 
+/// How a cold solve starts (see `scene/cold.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ColdStart {
+    /// Through the equilibrium on a circle where the guess on the opening is poor (T90,
+    /// square or knot bending on an ellipse), else from the guess.
+    #[default]
+    Auto,
+    /// From the guess on the opening, always (the comparison of the benchmarks and tests).
+    Direct,
+}
+
 /// Solver settings of a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -106,6 +118,8 @@ pub struct SolverSettings {
     pub follower_method: FollowerMethod,
     /// Method of warm steps.
     pub step_method: StepMethod,
+    /// How a cold solve starts.
+    pub cold_start: ColdStart,
     /// Memory the scene may take, MB: what grows with the net is sized before it is
     /// allocated and refused above this (`scene/budget.rs`).
     pub memory_limit_mb: usize,
@@ -125,6 +139,7 @@ impl Default for SolverSettings {
             max_load_updates: 500,
             follower_method: FollowerMethod::Corrector,
             step_method: StepMethod::PredictorCorrector,
+            cold_start: ColdStart::Auto,
             memory_limit_mb: super::budget::DEFAULT_MEMORY_LIMIT_MB,
             max_seconds: 0.0,
         }

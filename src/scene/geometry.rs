@@ -7,7 +7,7 @@ use super::initial::initial_configuration;
 use super::sector_guess::symmetric_configuration;
 use super::SceneError;
 use crate::model::{CatchRegion, LoadModel, TwineLaw};
-use crate::net::{Codend, MeshType, Net, NetError};
+use crate::net::{Codend, MeshType, Net, NetError, Opening};
 use nalgebra::Vector3;
 use std::path::Path;
 use std::time::Instant;
@@ -269,6 +269,29 @@ impl NetGeometry {
                 }
             }
             NetGeometry::File { net, .. } => net.nodes.clone(),
+        }
+    }
+
+    /// The radius of the circle a cold solve goes through first, where that is faster: a
+    /// generated net whose guess is the cyclic sector's (T90, square, or knot bending) on an
+    /// elliptic opening that is not a circle. That guess, blended from the circle onto the
+    /// ellipse, is far from the equilibrium (the T90 net's short knot bars come out
+    /// overstretched: 299 N of residual on a 20×10 net at 0.4 × 0.3 m), while the circle's
+    /// guess is its equilibrium; the radius is √(ab), which measured best of √(ab), (a + b)/2
+    /// and max(a, b). `None` elsewhere (the diamond net's own guess measured no slower).
+    pub fn round_start_radius(&self) -> Option<f64> {
+        let NetGeometry::Codend {
+            codend,
+            opening_stiffness,
+            ..
+        } = self
+        else {
+            return None;
+        };
+        let sector_guess = codend.mesh != MeshType::Diamond || *opening_stiffness != 0.0;
+        match codend.opening {
+            Opening::Ellipse { a, b } if sector_guess && a != b => Some((a * b).sqrt()),
+            _ => None,
         }
     }
 

@@ -7,6 +7,7 @@
 //! scene is left exactly as it was and an error says why. Unchanged inputs do no solve.
 
 mod budget;
+mod cold;
 mod config;
 mod continuation;
 mod corrector;
@@ -28,7 +29,8 @@ mod types;
 
 pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMORY_LIMIT_MB};
 pub use config::{
-    CatchSettings, FollowerMethod, Method, NetSource, SceneConfig, SolverSettings, StepMethod,
+    CatchSettings, ColdStart, FollowerMethod, Method, NetSource, SceneConfig, SolverSettings,
+    StepMethod,
 };
 pub use geometry::warm_start_guess;
 pub use initial::initial_guess;
@@ -143,8 +145,7 @@ impl Scene {
         // The solve's time and time budget count from here: the guess is part of the solve.
         let start = Instant::now();
         let mut scene = Self::build(config, base, Some(start))?;
-        let inputs = scene.state.inputs;
-        scene.equilibrate(inputs, 0.0, progress, start)?;
+        scene.equilibrate_cold(progress, start)?;
         Ok(scene)
     }
 
@@ -426,9 +427,10 @@ impl Scene {
             inputs.flow,
             budget::deadline(&self.settings, start),
         );
-        let at = self.history.last_at().unwrap_or(0.0);
+        self.state.inputs = inputs;
+        self.state.converged = false;
         self.history.clear();
-        let result = self.equilibrate_from_current(inputs, at, &mut |_| {}, start);
+        let result = self.equilibrate_cold(&mut |_| {}, start);
         if result.is_err() {
             self.geometry
                 .set_opening_size(saved.inputs.opening_a, saved.inputs.opening_b)?;

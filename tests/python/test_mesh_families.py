@@ -13,10 +13,10 @@ N, M, L0 = 20, 10, 0.1  # meshes around and along, mesh side (m): reach 0.64 m
 KNOT_SIDE = 0.01  # m, the T90 knot bar
 MESH_TYPES = {1: "diamond", 2: "t90", 3: "square"}
 # Openings within each net's reach (a square net's first row spans N l0 = 2 m around, less than
-# the diamond's). The cold T90 ellipse takes 256 Newton iterations (measured, `codend solve`):
-# both sides get a cap of 400 (the default 200 ends it unconverged, issue 14).
+# the diamond's). Both sides solve with the default settings: the cold T90 ellipse goes through
+# the circle first (32 Newton iterations; 256 from the guess on the ellipse, over the default
+# cap of 200, before that route; issue 14).
 OPENINGS = {"diamond": (0.4, 0.3), "t90": (0.4, 0.3), "square": (0.3, 0.25)}
-MAX_ITERATIONS = 400
 
 
 def node_count(mesh):
@@ -37,7 +37,6 @@ def fmu_parameters(mesh_type, opening_stiffness=0.0, stations=10, opening=None):
         "profile.stations": stations,
         "opening.a": a,
         "opening.b": b,
-        "solver.maxIterations": MAX_ITERATIONS,
     }
 
 
@@ -51,7 +50,6 @@ def library_scene(mesh, opening_stiffness=0.0, opening=None):
         "opening": {"shape": "ellipse", "a": a, "b": b},
         "law": {"k": [2777.0, -7884.0, 86618.0], "opening_stiffness": opening_stiffness},
         "flow": [1.0, 0.0, 0.0],
-        "solver": {"max_iterations": MAX_ITERATIONS},
     }
 
 
@@ -96,8 +94,9 @@ def test_each_mesh_type_equals_the_library_solve_of_the_same_scene(slave, tmp_pa
 
 def test_opening_stiffness_reaches_the_scene_and_opens_the_meshes(slave, tmp_path):
     # On the circle, whose sector guess takes the stiffness in (0 iterations). With an ellipse
-    # the full solve is slow or fails: 357 iterations at 0.01 N.m/rad on 0.4 x 0.3, no
-    # convergence in 400 at 0.05 (measured, `codend solve`; issue 14).
+    # the full solve is slow: 190 iterations at 0.01 N.m/rad on 0.4 x 0.3 and 292 at 0.05
+    # through the circle (357 and no convergence in 400 from the guess on the ellipse;
+    # measured, `codend solve`; issue 14).
     stiffness = 0.01  # N.m/rad: a third of the drag moment of a mesh (0.03 N x 0.1 m)
     circle = (0.4, 0.4)
     s = slave(parameters=fmu_parameters(1, stiffness, stations=4, opening=circle))
