@@ -12,7 +12,7 @@
 mod common;
 
 use codend::net::{CodendSpec, MeshType, Opening};
-use codend::scene::{Inputs, NetSource, Scene, SceneConfig};
+use codend::scene::{ColdStart, Inputs, NetSource, Scene, SceneConfig};
 use nalgebra::Vector3;
 use std::fmt::Write;
 use std::time::Instant;
@@ -84,9 +84,10 @@ fn warm(case: &str, base: Inputs) -> Inputs {
     }
 }
 
-const CASES: [&str; 5] = [
+const CASES: [&str; 6] = [
     "cold circle",
     "cold ellipse",
+    "cold ellipse, direct",
     "warm +5 % flow",
     "warm −2 % opening",
     "warm 1° yaw",
@@ -102,6 +103,11 @@ fn run(c: &SceneConfig, case: &'static str, repeats: usize, family: String) -> R
             if case.contains("ellipse") {
                 let (a, _) = c.opening.size();
                 c.opening = c.opening.with_size(a, 0.6 * a);
+            }
+            // The baseline of the cold route through the circle (`solver.cold_start`): the
+            // solve from the guess on the ellipse.
+            if case.contains("direct") {
+                c.solver.cold_start = ColdStart::Direct;
             }
             let t = Instant::now();
             let scene = Scene::new(&c, None).unwrap_or_else(|e| panic!("{family} {case}: {e}"));
@@ -170,7 +176,12 @@ fn main() {
         let spec = spec_of(mesh, n, m, l0);
         for k_b in [1e-5, 1e-4] {
             let c = config(mesh, spec, false, k_b);
-            for case in ["cold circle", "cold ellipse", "warm +5 % flow"] {
+            for case in [
+                "cold circle",
+                "cold ellipse",
+                "cold ellipse, direct",
+                "warm +5 % flow",
+            ] {
                 let family = format!("{} k_b = {k_b:.0e}", mesh.name());
                 bent.push(run(&c, case, repeats, family));
             }
@@ -183,7 +194,10 @@ fn main() {
          `cargo bench --bench mesh_families`{}. Diamond {n} × {m} meshes, T90 {n} × {} (knot \
          side l0/5), square {n} × {}, l0 = {l0} m; circle (or ellipse b = 0.6 a) at {REACH} of \
          each family's reach; paper loads at 1 m/s; tolerance 1e-6 N; median of {repeats}. \
-         Ratio: the family's time over the diamond's in the same case (the issue asks ≤ 2).\n",
+         Ratio: the family's time over the diamond's in the same case (the issue asks ≤ 2). \
+         `cold ellipse` is the default cold solve (for T90, square and knot bending through \
+         the circle of radius √(ab) first), `cold ellipse, direct` its baseline in the same \
+         run: the solve from the guess on the ellipse (`solver.cold_start = direct`).\n",
         if quick { " (quick mode)" } else { "" },
         m / 2,
         2 * m
