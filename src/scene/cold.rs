@@ -1,11 +1,11 @@
 //! The cold solve: from the initial guess at the scene's inputs, or — where the guess on the
 //! opening is far from the equilibrium and the guess on a circle is not
-//! (`NetGeometry::round_start_radius`) — first the equilibrium on that circle, then a warm step
-//! to the opening. Measured with `codend solve` on 20×10 nets (0.1 m meshes) under the paper's
-//! law at 1 m/s: T90 on the 0.4 × 0.3 m ellipse 256 Newton iterations, 1.0 s → 32, 0.07 s;
-//! square on 0.3 × 0.25 m 115 → 20 iterations; the diamond with knot bending 0.05 N·m/rad,
-//! which did not converge in 400 iterations, → 292. A route that fails hands over to the
-//! direct solve from the guess, within the same time budget.
+//! (`NetGeometry::round_start_radius`: a T90 net without knot bending on an ellipse) — first
+//! the equilibrium on that circle, then a warm step to the opening. Measured with
+//! `codend solve` on a 20×10 T90 net (0.1 m meshes) at 0.4 × 0.3 m under the paper's law at
+//! 1 m/s: 256 Newton iterations, 1.0 s → 32, 0.09 s (under Morison drag 496 → 26); on the
+//! benchmark's 50×13 T90 net 329 → 303 iterations (4.6 → 3.2 s). A route that fails hands
+//! over to the direct solve from the guess, within the same time budget.
 
 use super::{ColdStart, Inputs, Scene, SceneError, SolveReport};
 use crate::solver::Progress;

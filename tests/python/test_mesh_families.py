@@ -94,9 +94,8 @@ def test_each_mesh_type_equals_the_library_solve_of_the_same_scene(slave, tmp_pa
 
 def test_opening_stiffness_reaches_the_scene_and_opens_the_meshes(slave, tmp_path):
     # On the circle, whose sector guess takes the stiffness in (0 iterations). With an ellipse
-    # the full solve is slow: 190 iterations at 0.01 N.m/rad on 0.4 x 0.3 and 292 at 0.05
-    # through the circle (357 and no convergence in 400 from the guess on the ellipse;
-    # measured, `codend solve`; issue 14).
+    # the full solve is slow or fails: 357 iterations at 0.01 N.m/rad on 0.4 x 0.3, no
+    # convergence in 400 at 0.05 (measured, `codend solve`; issue 14).
     stiffness = 0.01  # N.m/rad: a third of the drag moment of a mesh (0.03 N x 0.1 m)
     circle = (0.4, 0.4)
     s = slave(parameters=fmu_parameters(1, stiffness, stations=4, opening=circle))
