@@ -195,7 +195,7 @@ fn main() {
          side l0/5), square {n} × {}, l0 = {l0} m; circle (or ellipse b = 0.6 a) at {REACH} of \
          each family's reach; paper loads at 1 m/s; tolerance 1e-6 N; median of {repeats}. \
          Ratio: the family's time over the diamond's in the same case (the issue asks ≤ 2). \
-         `cold ellipse` is the default cold solve (for T90 without knot bending through \
+         `cold ellipse` is the default cold solve (for T90 and square without knot bending through \
          the circle of radius √(ab) first), `cold ellipse, direct` its baseline in the same \
          run: the solve from the guess on the ellipse (`solver.cold_start = direct`).\n",
         if quick { " (quick mode)" } else { "" },

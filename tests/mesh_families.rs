@@ -478,50 +478,48 @@ fn every_family_tends_to_its_stiffness_free_equilibrium_as_k_b_vanishes() {
     }
 }
 
-/// A cold T90 net on an ellipse goes through the equilibrium on the circle of radius √(ab)
-/// (`scene/cold.rs`): it reaches the equilibrium the direct solve from the guess on the
-/// ellipse reaches, within the default iteration cap (the direct solve needed 256). The square
-/// net and nets with knot bending are not routed (slower; another branch).
+/// A cold T90 or square net on an ellipse goes through the equilibrium on the circle of radius
+/// √(ab) and the tangent prediction from there (`scene/cold.rs`): it reaches the equilibrium
+/// the direct solve from the guess on the ellipse reaches, within the default iteration cap
+/// (the direct T90 solve needed 256). Nets with knot bending are not routed (another branch).
 #[test]
-fn t90_on_an_ellipse_solves_cold_through_the_circle_to_the_same_equilibrium() {
-    let mut config = scene_config(T90, spec(20, 10, 0.1), LoadModel::paper(), 0.0);
-    config.opening = Opening::Ellipse { a: 0.4, b: 0.3 };
-    let mut direct = config.clone();
-    direct.solver.cold_start = ColdStart::Direct;
-    direct.solver.max_iterations = 1000;
-    let routed = Scene::new(&config, None).expect("converges within the default cap");
-    let report = routed.last_report();
-    assert!(report.converged && report.residual <= 1e-9, "{report:?}");
-    // The circle's solve and the warm step to the ellipse.
-    assert_eq!(report.substeps, 2, "{report:?}");
-    let reference = Scene::new(&direct, None).expect("the direct solve converges");
-    assert_eq!(reference.last_report().substeps, 1);
-    // Dead loads on a convex energy (each W((t − 1)+) is convex and non-decreasing in a convex
-    // twine length): one equilibrium. Both stop at 1e-9 N a knot; over the softest sideways
-    // stiffness of the net (twine tension over mesh side, ≳ 0.1 N/m) that is ≲ 1e-8 m
-    // (measured 2e-13 m).
-    let gap = routed
-        .positions()
-        .iter()
-        .zip(reference.positions())
-        .map(|(p, q)| (p - q).norm())
-        .fold(0.0, f64::max);
-    assert!(gap <= 1e-8, "largest knot gap {gap:e} m");
-    // Not routed: the square net, and the diamond with knot bending.
-    for (mesh, k_b, (a, b)) in [
-        (MeshType::Square, 0.0, (0.3, 0.25)),
-        (MeshType::Diamond, 0.01, (0.4, 0.3)),
-    ] {
-        let mut c = scene_config(mesh, spec(20, 10, 0.1), LoadModel::paper(), 0.0);
-        c.opening = Opening::Ellipse { a, b };
-        c.opening_stiffness = k_b;
-        c.solver.max_iterations = 1000;
-        let scene = Scene::new(&c, None).expect("the direct solve converges");
-        assert_eq!(
-            scene.last_report().substeps,
-            1,
-            "{} k_b = {k_b}",
-            mesh.name()
-        );
+fn t90_and_square_on_an_ellipse_solve_cold_through_the_circle_to_the_same_equilibrium() {
+    for (mesh, a, b) in [(T90, 0.4, 0.3), (MeshType::Square, 0.3, 0.25)] {
+        let mut config = scene_config(mesh, spec(20, 10, 0.1), LoadModel::paper(), 0.0);
+        config.opening = Opening::Ellipse { a, b };
+        let mut direct = config.clone();
+        direct.solver.cold_start = ColdStart::Direct;
+        direct.solver.max_iterations = 1000;
+        let routed = Scene::new(&config, None).expect("converges within the default cap");
+        let report = routed.last_report();
+        assert!(report.converged && report.residual <= 1e-9, "{report:?}");
+        // The circle's solve and the warm step to the ellipse.
+        assert_eq!(report.substeps, 2, "{}: {report:?}", mesh.name());
+        let reference = Scene::new(&direct, None).expect("the direct solve converges");
+        assert_eq!(reference.last_report().substeps, 1);
+        // Dead loads on a convex energy (each W((t − 1)+) is convex and non-decreasing in a
+        // convex twine length): one equilibrium. Both stop at 1e-9 N a knot; over the softest
+        // sideways stiffness of these nets (twine tension over mesh side, ≳ 0.1 N/m) that is
+        // ≲ 1e-8 m (measured 3e-13 and 5e-10 m).
+        let gap = routed
+            .positions()
+            .iter()
+            .zip(reference.positions())
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        assert!(gap <= 1e-8, "{}: largest knot gap {gap:e} m", mesh.name());
     }
+    // Not routed: the diamond with knot bending, whose energy is not convex (through the
+    // circle it reached another equilibrium, 0.1 m away and of higher energy).
+    let mut c = scene_config(
+        MeshType::Diamond,
+        spec(20, 10, 0.1),
+        LoadModel::paper(),
+        0.0,
+    );
+    c.opening = Opening::Ellipse { a: 0.4, b: 0.3 };
+    c.opening_stiffness = 0.01;
+    c.solver.max_iterations = 1000;
+    let scene = Scene::new(&c, None).expect("the direct solve converges");
+    assert_eq!(scene.last_report().substeps, 1);
 }

@@ -1,11 +1,13 @@
 //! The cold solve: from the initial guess at the scene's inputs, or — where the guess on the
 //! opening is far from the equilibrium and the guess on a circle is not
-//! (`NetGeometry::round_start_radius`: a T90 net without knot bending on an ellipse) — first
-//! the equilibrium on that circle, then a warm step to the opening. Measured with
-//! `codend solve` on a 20×10 T90 net (0.1 m meshes) at 0.4 × 0.3 m under the paper's law at
-//! 1 m/s: 256 Newton iterations, 1.0 s → 32, 0.09 s (under Morison drag 496 → 26); on the
-//! benchmark's 50×13 T90 net 329 → 303 iterations (4.6 → 3.2 s). A route that fails hands
-//! over to the direct solve from the guess, within the same time budget.
+//! (`NetGeometry::round_start_radius`: a T90 or square net without knot bending on an
+//! ellipse) — first the equilibrium on that circle, then one warm step to the opening from the
+//! tangent prediction. Measured with `codend solve` (paper law, 1 m/s; direct → this route):
+//! 20×10 T90 at 0.4 × 0.3 m 256 → 15 Newton iterations, 0.69 → 0.06 s (Morison drag 496 → 26);
+//! 50×13 T90 (knot side 0.02 m) at 0.69 × 0.41 m 329 → 35, 3.6 → 0.51 s (Morison 395 → 99,
+//! 7.2 → 2.6 s); 50×52 square at 0.29 × 0.17 m 90 → 30, 1.26 → 0.68 s; 20×10 square at
+//! 0.3 × 0.25 m 115 → 20. A route that fails hands over to the direct solve from the guess,
+//! within the same time budget.
 
 use super::{ColdStart, Inputs, Scene, SceneError, SolveReport};
 use crate::solver::Progress;
@@ -67,7 +69,14 @@ impl Scene {
         );
         self.state.inputs = circle;
         let first = self.equilibrate(circle, 0.0, progress, start)?;
-        let second = self.equilibrate(inputs, 0.0, progress, start)?;
+        // From the tangent prediction, corrected by Newton on the residual, whatever the size
+        // of the change: from the same prediction the minimisation path crawled (50×13 T90:
+        // 193 iterations against 35; 50×52 square: 303 against 30), its line minimisation
+        // along directions that the slack twines' regularisation makes far too long or short.
+        self.tangent_for_any_change = true;
+        let second = self.equilibrate(inputs, 0.0, progress, start);
+        self.tangent_for_any_change = false;
+        let second = second?;
         let total = SolveReport {
             iterations: first.iterations + second.iterations,
             substeps: first.substeps + second.substeps,

@@ -87,8 +87,8 @@ pub enum StepMethod {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum ColdStart {
-    /// Through the equilibrium on a circle where the guess on the opening is poor (a T90 net
-    /// without knot bending on an ellipse), else from the guess.
+    /// Through the equilibrium on a circle where the guess on the opening is poor (a T90 or
+    /// square net without knot bending on an ellipse), else from the guess.
     #[default]
     Auto,
     /// From the guess on the opening, always (the comparison of the benchmarks and tests).

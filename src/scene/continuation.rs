@@ -194,7 +194,9 @@ impl Scene {
         // water).
         if order == 0
             && self.state.converged
-            && (self.loads.follow_the_net(target) || within_first_order(&self.state.inputs, target))
+            && (self.loads.follow_the_net(target)
+                || self.tangent_for_any_change
+                || within_first_order(&self.state.inputs, target))
         {
             let from = self.state.inputs;
             let change = Inputs {

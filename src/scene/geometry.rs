@@ -272,16 +272,17 @@ impl NetGeometry {
         }
     }
 
-    /// The radius of the circle a cold solve goes through first, where that measured faster: a
-    /// generated T90 net without knot bending on an elliptic opening that is not a circle. The
-    /// cyclic sector's guess, blended from the circle onto the ellipse, is far from the
-    /// equilibrium there (the short knot bars come out overstretched: 299 N of residual on a
-    /// 20×10 net at 0.4 × 0.3 m), while the circle's guess is its equilibrium; the radius is
-    /// √(ab), which measured best of √(ab), (a + b)/2 and max(a, b). Its energy is convex, so
-    /// the route reaches the one equilibrium. `None` elsewhere: the square net measured slower
-    /// through the circle (the benchmark's 50×52 ellipse: 217 Newton iterations against 90),
-    /// the diamond no faster, and with knot bending (not convex) the route reached another,
-    /// higher-energy equilibrium (20×10 diamond, k_b = 0.01 N·m/rad: 0.1 m away).
+    /// The radius of the circle a cold solve goes through first (`cold.rs`), where that
+    /// measured faster: a generated T90 or square net without knot bending on an elliptic
+    /// opening that is not a circle. The cyclic sector's guess, blended from the circle onto
+    /// the ellipse, is far from the equilibrium there (T90's short knot bars come out
+    /// overstretched: 299 N of residual on a 20×10 net at 0.4 × 0.3 m), while the circle's
+    /// guess is its equilibrium; the radius is √(ab), which measured best of √(ab), (a + b)/2
+    /// and max(a, b). Without bending the energy is convex, so the route reaches the one
+    /// equilibrium. `None` elsewhere: the diamond's own guess (rows shortened so that no twine
+    /// is overstretched) measured no slower, and with knot bending (not convex) the route
+    /// reached another, higher-energy equilibrium (20×10 diamond, k_b = 0.01 N·m/rad: 0.1 m
+    /// away).
     pub fn round_start_radius(&self) -> Option<f64> {
         let NetGeometry::Codend {
             codend,
@@ -291,7 +292,7 @@ impl NetGeometry {
         else {
             return None;
         };
-        let poor_guess = matches!(codend.mesh, MeshType::T90 { .. }) && *opening_stiffness == 0.0;
+        let poor_guess = codend.mesh != MeshType::Diamond && *opening_stiffness == 0.0;
         match codend.opening {
             Opening::Ellipse { a, b } if poor_guess && a != b => Some((a * b).sqrt()),
             _ => None,

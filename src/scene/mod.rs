@@ -106,6 +106,10 @@ pub struct Scene {
     history: History,
     /// Scratch: the extrapolated positions before rescaling.
     predicted: Vec<Vector3<f64>>,
+    /// Whether a warm step from an equilibrium without history starts from the tangent
+    /// prediction whatever the size of the change (set only by the cold route's one step
+    /// from the circle to the ellipse, `cold.rs`).
+    tangent_for_any_change: bool,
     /// Counts the equilibria the scene has held (each commit and restore is a new one): what a
     /// factorisation formed at an equilibrium is tagged with (`tangent.rs`).
     epoch: u64,
@@ -234,6 +238,7 @@ impl Scene {
             warm: None,
             history: History::default(),
             predicted: Vec::with_capacity(n),
+            tangent_for_any_change: false,
             epoch: 0,
             tolerance: config.solver.tolerance,
             iteration_budget: config.solver.max_iterations,

@@ -14,7 +14,7 @@ KNOT_SIDE = 0.01  # m, the T90 knot bar
 MESH_TYPES = {1: "diamond", 2: "t90", 3: "square"}
 # Openings within each net's reach (a square net's first row spans N l0 = 2 m around, less than
 # the diamond's). Both sides solve with the default settings: the cold T90 ellipse goes through
-# the circle first (32 Newton iterations; 256 from the guess on the ellipse, over the default
+# the circle first (15 Newton iterations; 256 from the guess on the ellipse, over the default
 # cap of 200, before that route; issue 14).
 OPENINGS = {"diamond": (0.4, 0.3), "t90": (0.4, 0.3), "square": (0.3, 0.25)}
 
