@@ -28,20 +28,40 @@ impl Scene {
         };
         if let Some(radius) = route {
             let guess = self.state.clone();
-            match self.through_the_circle(inputs, radius, progress, start) {
+            let error = match self.through_the_circle(inputs, radius, progress, start) {
                 Ok(report) => return Ok(report),
-                Err(SceneError::NotConverged(_)) => {
-                    // Back to the guess on the opening, for the direct solve.
-                    self.geometry
-                        .set_opening_size(inputs.opening_a, inputs.opening_b)?;
-                    self.state = guess;
-                    self.history.clear();
-                    self.epoch += 1;
-                }
-                Err(e) => return Err(e),
+                Err(e) => e,
+            };
+            // Back to the guess on the opening: for the direct solve, or as the error leaves it.
+            self.tangent_for_any_change = false;
+            self.geometry
+                .set_opening_size(inputs.opening_a, inputs.opening_b)?;
+            self.state = guess;
+            self.history.clear();
+            self.epoch += 1;
+            if !matches!(error, SceneError::NotConverged(_)) {
+                return Err(error);
             }
         }
         self.equilibrate(inputs, 0.0, progress, start)
+    }
+
+    /// Puts the opening at the size of `inputs` and the initial guess there (not an
+    /// equilibrium) in `self.state`; the guess's time budget counts from `start`.
+    pub(super) fn guess_at(&mut self, inputs: &Inputs, start: Instant) -> Result<(), SceneError> {
+        self.geometry
+            .set_opening_size(inputs.opening_a, inputs.opening_b)?;
+        let catch = self.loads.catch_at(&self.geometry, inputs)?;
+        self.state.positions = self.geometry.initial_positions(
+            self.energy.law(),
+            &self.loads.model,
+            catch.as_ref().map(|(r, p)| (r, *p)),
+            inputs.flow,
+            super::budget::deadline(&self.settings, start),
+        );
+        self.state.inputs = *inputs;
+        self.state.converged = false;
+        Ok(())
     }
 
     /// The equilibrium on the circle of `radius` from its own guess, then the warm step to
@@ -58,16 +78,7 @@ impl Scene {
             opening_b: radius,
             ..inputs
         };
-        self.geometry.set_opening_size(radius, radius)?;
-        let catch = self.loads.catch_at(&self.geometry, &circle)?;
-        self.state.positions = self.geometry.initial_positions(
-            self.energy.law(),
-            &self.loads.model,
-            catch.as_ref().map(|(r, p)| (r, *p)),
-            circle.flow,
-            super::budget::deadline(&self.settings, start),
-        );
-        self.state.inputs = circle;
+        self.guess_at(&circle, start)?;
         let first = self.equilibrate(circle, 0.0, progress, start)?;
         // From the tangent prediction, corrected by Newton on the residual, whatever the size
         // of the change: from the same prediction the minimisation path crawled (50×13 T90:

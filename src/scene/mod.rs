@@ -422,18 +422,7 @@ impl Scene {
         let start = Instant::now();
         let inputs = self.state.inputs;
         let saved = self.state.clone();
-        self.geometry
-            .set_opening_size(inputs.opening_a, inputs.opening_b)?;
-        let catch = self.loads.catch_at(&self.geometry, &inputs)?;
-        self.state.positions = self.geometry.initial_positions(
-            self.energy.law(),
-            &self.loads.model,
-            catch.as_ref().map(|(r, p)| (r, *p)),
-            inputs.flow,
-            budget::deadline(&self.settings, start),
-        );
-        self.state.inputs = inputs;
-        self.state.converged = false;
+        self.guess_at(&inputs, start)?;
         self.history.clear();
         let result = self.equilibrate_cold(&mut |_| {}, start);
         if result.is_err() {
