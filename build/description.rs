@@ -9,8 +9,6 @@ use serde::Deserialize;
 pub struct ModelDescription {
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: String,
-    #[serde(rename = "@modelName")]
-    pub model_name: String,
     #[serde(rename = "@guid")]
     pub guid: String,
     #[serde(rename = "CoSimulation")]

@@ -31,8 +31,6 @@ pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> St
         md.co_simulation.model_identifier
     )
     .unwrap();
-    writeln!(w, "/// The model name.").unwrap();
-    writeln!(w, "pub const MODEL_NAME: &str = {:?};", md.model_name).unwrap();
     writeln!(
         w,
         "/// The shipped modelDescription.xml (with the GUID filled in)."

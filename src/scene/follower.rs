@@ -155,14 +155,16 @@ impl NonlinearSystem for Equilibrium<'_> {
             .map(|&k| w.hessian[k].abs())
             .fold(0.0, f64::max);
         let mut shift = 1e-10 * largest.max(f64::MIN_POSITIVE);
-        let diagonal = w.cholesky.diagonal_positions().to_vec();
+        // Shifted in place (no copy of the Hessian per try), the shift taken back on failure.
         for _ in 0..12 {
-            let mut shifted = w.hessian.clone();
-            for &k in &diagonal {
-                shifted[k] += shift;
+            for &k in w.cholesky.diagonal_positions() {
+                w.hessian[k] += shift;
             }
-            if w.cholesky.factorise(&shifted).is_ok() {
+            if w.cholesky.factorise(&w.hessian).is_ok() {
                 return Ok(());
+            }
+            for &k in w.cholesky.diagonal_positions() {
+                w.hessian[k] -= shift;
             }
             shift *= 100.0;
         }

@@ -42,7 +42,7 @@ pub use types::{Inputs, Outputs, SceneError, SolveReport};
 use crate::model::{
     largest_residual_force, KnotBending, LawError, SlackStiffness, Summary, TotalEnergy, TwineLaw,
 };
-use crate::net::{Codend, Net, Opening};
+use crate::net::{Codend, Net};
 use crate::solver::{
     ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
     Progress, Report, SparseHessian, Termination,
@@ -562,11 +562,6 @@ impl Scene {
         self.loads
             .add_jacobian_product(&self.geometry, positions, inputs, v, &mut out)?;
         Ok(out)
-    }
-
-    /// Opening shape of the scene.
-    pub fn opening(&self) -> Option<Opening> {
-        self.geometry.codend().map(|c| c.opening)
     }
 }
 
