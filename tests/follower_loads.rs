@@ -266,13 +266,7 @@ fn the_corrector_newton_krylov_and_the_fixed_point_reach_the_same_equilibrium() 
     a.solver.follower_method = FollowerMethod::NewtonKrylov;
     c.solver.follower_method = FollowerMethod::Corrector;
     let (a, b, c) = (solved(&a), solved(&b), solved(&c));
-    let gap = |p: &Scene, q: &Scene| {
-        p.positions()
-            .iter()
-            .zip(q.positions())
-            .map(|(p, q)| (p - q).norm())
-            .fold(0.0, f64::max)
-    };
+    let gap = |p: &Scene, q: &Scene| common::largest_gap(p.positions(), q.positions());
     // All stop at 1e-9 N; with sideways stiffness ≳ 1 N/m the positions agree to ~1e-9 m.
     // 1e-6 m leaves room for the softest (barely taut) knots.
     assert!(gap(&a, &b) < 1e-6, "{}", gap(&a, &b));

@@ -9,7 +9,7 @@ mod common;
 use codend::model::{CyclicSector, KnotBending, LoadModel, SlackStiffness, TotalEnergy, TwineLaw};
 use codend::net::{Codend, CodendSpec, MeshType, Opening};
 use codend::scene::{CatchSettings, ColdStart, NetSource, Scene, SceneConfig};
-use common::{gradient, positions_of, run_newton};
+use common::{gradient, largest_gap, positions_of, run_newton};
 use nalgebra::{Rotation3, Vector3};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -456,13 +456,7 @@ fn every_family_tends_to_its_stiffness_free_equilibrium_as_k_b_vanishes() {
         let free = solved(0.0);
         let offsets: Vec<f64> = [1e-5, 1e-6, 1e-7]
             .iter()
-            .map(|&k| {
-                let x = solved(k);
-                x.iter()
-                    .zip(&free)
-                    .map(|(a, b)| (a - b).norm())
-                    .fold(0.0, f64::max)
-            })
+            .map(|&k| largest_gap(&solved(k), &free))
             .collect();
         eprintln!(
             "{}: largest knot offset from k_b = 0 at k_b = 1e-5, 1e-6, 1e-7: {offsets:?}",
@@ -501,12 +495,7 @@ fn t90_and_square_on_an_ellipse_solve_cold_through_the_circle_to_the_same_equili
         // convex twine length): one equilibrium. Both stop at 1e-9 N a knot; over the softest
         // sideways stiffness of these nets (twine tension over mesh side, ≳ 0.1 N/m) that is
         // ≲ 1e-8 m (measured 3e-13 and 5e-10 m).
-        let gap = routed
-            .positions()
-            .iter()
-            .zip(reference.positions())
-            .map(|(p, q)| (p - q).norm())
-            .fold(0.0, f64::max);
+        let gap = largest_gap(routed.positions(), reference.positions());
         assert!(gap <= 1e-8, "{}: largest knot gap {gap:e} m", mesh.name());
     }
     // Not routed: the diamond with knot bending, whose energy is not convex (through the

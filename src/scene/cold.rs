@@ -33,12 +33,8 @@ impl Scene {
                 Err(e) => e,
             };
             // Back to the guess on the opening: for the direct solve, or as the error leaves it.
-            self.tangent_for_any_change = false;
-            self.geometry
-                .set_opening_size(inputs.opening_a, inputs.opening_b)?;
-            self.state = guess;
+            self.return_to(guess)?;
             self.history.clear();
-            self.epoch += 1;
             if !matches!(error, SceneError::NotConverged(_)) {
                 return Err(error);
             }

@@ -14,7 +14,7 @@
 
 use super::config::StepMethod;
 use super::corrector::Equilibrium;
-use super::{budget, Inputs, Scene, SceneError, SolveReport};
+use super::{budget, Inputs, Scene, SceneError, SceneState, SolveReport};
 use crate::solver::{CorrectorParams, Progress, Termination};
 use std::time::Instant;
 
@@ -36,12 +36,18 @@ impl Scene {
         let result = self.equilibrate_from_current(target, at, progress, start);
         if result.is_err() {
             // Never leave a half-done equilibrium: back to the last good one.
-            let (a, b) = (saved.inputs.opening_a, saved.inputs.opening_b);
-            self.state = saved;
-            self.epoch += 1;
-            self.geometry.set_opening_size(a, b)?;
+            self.return_to(saved)?;
         }
         result
+    }
+
+    /// Puts the scene back to `saved` (its state, and the opening of its inputs): a new epoch.
+    pub(super) fn return_to(&mut self, saved: SceneState) -> Result<(), SceneError> {
+        let (a, b) = (saved.inputs.opening_a, saved.inputs.opening_b);
+        self.state = saved;
+        self.epoch += 1;
+        self.geometry.set_opening_size(a, b)?;
+        Ok(())
     }
 
     pub(super) fn equilibrate_from_current(

@@ -426,9 +426,7 @@ impl Scene {
         self.history.clear();
         let result = self.equilibrate_cold(&mut |_| {}, start);
         if result.is_err() {
-            self.geometry
-                .set_opening_size(saved.inputs.opening_a, saved.inputs.opening_b)?;
-            self.state = saved;
+            self.return_to(saved)?;
         }
         result
     }

@@ -219,6 +219,14 @@ pub fn positions_of(energy: &TotalEnergy, z: &[f64]) -> Vec<Vector3<f64>> {
     out
 }
 
+/// Largest distance between corresponding knots of two shapes, m.
+pub fn largest_gap(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
+
 /// Smallest eigenvalue of a dense symmetric matrix.
 pub fn smallest_eigenvalue(m: &DMatrix<f64>) -> f64 {
     m.clone()
