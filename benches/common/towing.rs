@@ -5,7 +5,7 @@ use codend::model::LoadModel;
 use codend::net::{CodendSpec, Opening};
 use codend::scene::{
     CatchSettings, FollowerMethod, Inputs, NetSource, Scene, SceneConfig, SolveReport,
-    SolverSettings, StepMethod,
+    SolverSettings, StepMethod, Symmetry,
 };
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -128,6 +128,15 @@ impl Path {
     }
 }
 
+/// The mirror reduction of the runs: `CODEND_TOWING_SYMMETRY=off` solves the full net (the
+/// baseline of the reduction), else the default.
+fn symmetry() -> Symmetry {
+    match std::env::var("CODEND_TOWING_SYMMETRY").as_deref() {
+        Ok("off") => Symmetry::Off,
+        _ => Symmetry::Auto,
+    }
+}
+
 /// One scenario: a net, a load model, a path, a communication step and a duration.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -220,7 +229,7 @@ impl Scenario {
     /// "50×26, Morison, towing, 10 Hz".
     pub fn name(&self) -> String {
         format!(
-            "{}, {}, {}, {:.0} Hz{}",
+            "{}, {}, {}, {:.0} Hz{}{}",
             self.net.label(),
             self.loads.label(),
             self.path.label(),
@@ -228,6 +237,10 @@ impl Scenario {
             match self.method {
                 StepMethod::PredictorCorrector => "",
                 StepMethod::Minimise => " — previous method",
+            },
+            match symmetry() {
+                Symmetry::Auto => "",
+                Symmetry::Off => " — full net",
             }
         )
     }
@@ -262,6 +275,7 @@ impl Scenario {
             },
             solver: SolverSettings {
                 step_method: self.method,
+                symmetry: symmetry(),
                 // The previous method whole: its minimisation path under loads that follow the
                 // net was the fixed point and Newton–Krylov.
                 follower_method: match self.method {
@@ -342,12 +356,16 @@ impl Scenario {
         let seconds = t.elapsed().as_secs_f64();
         let r = scene.last_report();
         format!(
-            "| {} | {}{} | {change} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {}{}{} | {change} | {} | {} | {} | {} | {} | {} |",
             self.net.label(),
             self.loads.label(),
             match self.method {
                 StepMethod::PredictorCorrector => "",
                 StepMethod::Minimise => " — previous method",
+            },
+            match symmetry() {
+                Symmetry::Auto => "",
+                Symmetry::Off => " — full net",
             },
             ms(seconds),
             r.iterations,

@@ -65,6 +65,7 @@ pub fn json(
         "factorisations": r.factorisations,
         "gradients": r.gradients,
         "substeps": r.substeps,
+        "mirrored": r.mirrored,
         "load_updates": r.load_updates,
         "catch_front_radius": o.catch_front_radius,
         "catch_front_opening_angle": scene.catch_front_opening_angle(),

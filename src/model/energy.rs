@@ -21,6 +21,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::cell::Cell;
 
 mod bending_terms;
+mod fold;
 mod linearised;
 
 /// The largest of non-negative values, 0 for none, NaN if any is NaN.
@@ -119,6 +120,9 @@ pub struct TotalEnergy {
     slack_scale: Cell<f64>,
     /// The mesh-opening stiffness, if any (k_b > 0).
     bending: Option<Bending>,
+    /// The reduction to mirror-symmetric displacements, when set (`fold.rs`): the unknowns,
+    /// pattern, gradient and Hessian are then the reduced ones.
+    fold: Option<Box<fold::Fold>>,
 }
 
 impl TotalEnergy {
@@ -258,6 +262,7 @@ impl TotalEnergy {
             slots,
             slack_scale: Cell::new(1.0),
             bending,
+            fold: None,
         };
         energy.set_reference(&net.nodes);
         energy
@@ -268,9 +273,11 @@ impl TotalEnergy {
         self.bending.as_ref().map(|b| &b.knots)
     }
 
-    /// Number of unknowns, 3 × free nodes.
+    /// Number of unknowns: 3 × free nodes, or 3 × the reduced blocks when folded.
     pub fn dim(&self) -> usize {
-        3 * self.free_nodes.len()
+        self.fold
+            .as_ref()
+            .map_or(3 * self.free_nodes.len(), |f| f.pattern.dim)
     }
 
     /// The twine law.
@@ -283,12 +290,13 @@ impl TotalEnergy {
         self.law = law;
     }
 
-    /// The Hessian pattern (fixed for the topology).
+    /// The Hessian pattern (fixed for the topology; the reduced one when folded).
     pub fn pattern(&self) -> &HessianPattern {
-        &self.pattern
+        self.fold.as_ref().map_or(&self.pattern, |f| &f.pattern)
     }
 
-    /// Node ids of the free nodes, in unknown order.
+    /// Node ids of the free nodes, in the order of the full unknowns (see
+    /// [`TotalEnergy::scatter`] and [`TotalEnergy::gather`] for the unknowns as they are).
     pub fn free_nodes(&self) -> &[usize] {
         &self.free_nodes
     }
@@ -298,6 +306,14 @@ impl TotalEnergy {
     pub fn set_reference(&mut self, positions: &[Vector3<f64>]) {
         self.reference.clear();
         self.reference.extend_from_slice(positions);
+        // The free nodes made exactly symmetric; the fixed ones stay where the opening puts
+        // them (symmetric to rounding: a restored state is checked against them bit for bit).
+        if let Some(f) = &self.fold {
+            let unknown = &self.node_unknown;
+            f.mirror
+                .symmetrise_where(&mut self.reference, |i| unknown[i] != FIXED);
+        }
+        let positions = &self.reference;
         self.twine_reference.clear();
         self.twine_reference
             .extend(self.ends.iter().map(|&(a, b)| positions[b] - positions[a]));
@@ -328,6 +344,13 @@ impl TotalEnergy {
 
     /// Positions of all nodes for displacements `z`, m.
     pub fn positions(&self, z: &[f64], out: &mut Vec<Vector3<f64>>) {
+        match &self.fold {
+            Some(fold) => fold.at(z, |full| self.full_positions(full, out)),
+            None => self.full_positions(z, out),
+        }
+    }
+
+    fn full_positions(&self, z: &[f64], out: &mut Vec<Vector3<f64>>) {
         out.clear();
         out.extend_from_slice(&self.reference);
         for (f, &node) in self.free_nodes.iter().enumerate() {
@@ -353,6 +376,13 @@ impl TotalEnergy {
 
     /// `I(z) − I(0)`'s load part dropped to a constant: `Σ l0 W(L/l0) − Σ f·z`, J.
     pub fn value(&self, z: &[f64]) -> f64 {
+        match &self.fold {
+            Some(fold) => fold.at(z, |full| self.full_value(full)),
+            None => self.full_value(z),
+        }
+    }
+
+    fn full_value(&self, z: &[f64]) -> f64 {
         let mut elastic = 0.0;
         for k in 0..self.ends.len() {
             let l0 = self.rest[k];
@@ -377,6 +407,13 @@ impl TotalEnergy {
 
     /// Value (as [`TotalEnergy::value`]) and gradient `∂I/∂z` (N) into `grad`.
     pub fn value_gradient(&self, z: &[f64], grad: &mut [f64]) -> f64 {
+        match &self.fold {
+            Some(fold) => fold.gradient(z, grad, |full, g| self.full_value_gradient(full, g)),
+            None => self.full_value_gradient(z, grad),
+        }
+    }
+
+    fn full_value_gradient(&self, z: &[f64], grad: &mut [f64]) -> f64 {
         for (f, l) in self.loads.iter().enumerate() {
             grad[3 * f] = -l.x;
             grad[3 * f + 1] = -l.y;
@@ -441,6 +478,13 @@ impl TotalEnergy {
     /// Exact Hessian values (slack twines regularised, see [`SlackStiffness`]) in the order of
     /// [`TotalEnergy::pattern`].
     pub fn hessian_values(&self, z: &[f64], values: &mut [f64]) {
+        match &self.fold {
+            Some(fold) => fold.hessian(z, values, |full, h| self.full_hessian_values(full, h)),
+            None => self.full_hessian_values(z, values),
+        }
+    }
+
+    fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
         values.iter_mut().for_each(|v| *v = 0.0);
         let cp = &self.pattern.col_ptr;
         for k in 0..self.ends.len() {

@@ -9,6 +9,7 @@ mod diamond;
 mod error;
 mod file;
 mod mesh;
+mod mirror;
 mod opening;
 mod square;
 mod t90;
@@ -17,6 +18,7 @@ pub use codend::{Codend, CodendSpec, CONE_STRETCH};
 pub use error::NetError;
 pub use file::NetFile;
 pub use mesh::{Corner, Face, MeshType, OpeningMeasure};
+pub use mirror::{reflect, Mirror};
 pub use opening::Opening;
 
 use nalgebra::Vector3;

@@ -325,6 +325,7 @@ impl MemoryEstimate {
             (1, solver),
             (1, follower),
             (1, warm),
+            (1, built.mirror_fold.unwrap_or(0) as u64),
         ])
     }
 
@@ -427,6 +428,8 @@ pub struct Workspaces {
     pub follower_factor: Option<usize>,
     /// The warm steps' Cholesky factor.
     pub warm_factor: Option<usize>,
+    /// The energy's reduction to its mirror-symmetric unknowns (`scene/symmetry.rs`).
+    pub mirror_fold: Option<usize>,
 }
 
 fn to_usize(bytes: u64) -> usize {
@@ -510,6 +513,7 @@ impl Scene {
             newton: self.newton_bytes(),
             follower_factor: self.follower_factor_bytes(),
             warm_factor: self.warm.as_ref().map(|w| w.factor_bytes()),
+            mirror_fold: self.energy.is_folded().then(|| self.energy.fold_bytes()),
         }
     }
 

@@ -95,6 +95,19 @@ pub enum ColdStart {
     Direct,
 }
 
+/// Whether a scene that keeps the net's mirror symmetry solves the symmetric half only (see
+/// `scene/symmetry.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Symmetry {
+    /// Reduced to the mirror-symmetric displacements in z = 0 whenever the net, the opening,
+    /// the flow (no z component) and the loads keep that symmetry; the full net otherwise.
+    #[default]
+    Auto,
+    /// Always the full net (the comparison of the benchmarks and tests).
+    Off,
+}
+
 /// Solver settings of a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -120,6 +133,8 @@ pub struct SolverSettings {
     pub step_method: StepMethod,
     /// How a cold solve starts.
     pub cold_start: ColdStart,
+    /// Whether a mirror-symmetric scene solves half the net.
+    pub symmetry: Symmetry,
     /// Memory the scene may take, MB: what grows with the net is sized before it is
     /// allocated and refused above this (`scene/budget.rs`).
     pub memory_limit_mb: usize,
@@ -140,6 +155,7 @@ impl Default for SolverSettings {
             follower_method: FollowerMethod::Corrector,
             step_method: StepMethod::PredictorCorrector,
             cold_start: ColdStart::Auto,
+            symmetry: Symmetry::Auto,
             memory_limit_mb: super::budget::DEFAULT_MEMORY_LIMIT_MB,
             max_seconds: 0.0,
         }

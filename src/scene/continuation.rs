@@ -117,6 +117,10 @@ impl Scene {
             .check_catch(&self.geometry, target.blocked_meshes)?;
         self.geometry
             .set_opening_size(target.opening_a, target.opening_b)?;
+        let last = std::mem::take(&mut self.state.positions);
+        self.choose_reduction(&target, None, &last);
+        self.state.positions = last;
+        total.mirrored = self.energy.is_folded();
         self.tolerance = self.step_tolerance(&target)?;
         self.iteration_budget = self.settings.max_iterations;
         total.substeps += 1;

@@ -154,7 +154,7 @@ impl FactoredSystem for Equilibrium<'_> {
     }
 
     fn measure(&self, r: &[f64]) -> f64 {
-        TotalEnergy::max_nodal_force(r)
+        self.energy.nodal_force_measure(r)
     }
 
     fn symmetric(&self) -> bool {
@@ -196,9 +196,7 @@ impl FactoredSystem for Equilibrium<'_> {
         self.load_change
             .iter_mut()
             .for_each(|d| *d = Vector3::zeros());
-        for (f, &node) in self.energy.free_nodes().iter().enumerate() {
-            self.direction[node] = Vector3::new(v[3 * f], v[3 * f + 1], v[3 * f + 2]);
-        }
+        self.energy.scatter(v, &mut self.direction);
         if let Err(e) = self.loads.add_jacobian_product(
             self.geometry,
             &self.linearised_at,
@@ -208,12 +206,7 @@ impl FactoredSystem for Equilibrium<'_> {
         ) {
             self.error = Some(e);
         }
-        for (f, &node) in self.energy.free_nodes().iter().enumerate() {
-            let d = self.load_change[node];
-            out[3 * f] -= d.x;
-            out[3 * f + 1] -= d.y;
-            out[3 * f + 2] -= d.z;
-        }
+        self.energy.gather(&self.load_change, -1.0, out);
     }
 
     fn factorised(&self) -> bool {

@@ -24,13 +24,14 @@ mod sector_guess;
 mod sensitivity;
 mod shape;
 mod state;
+mod symmetry;
 mod tangent;
 mod types;
 
 pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMORY_LIMIT_MB};
 pub use config::{
     CatchSettings, ColdStart, FollowerMethod, Method, NetSource, SceneConfig, SolverSettings,
-    StepMethod,
+    StepMethod, Symmetry,
 };
 pub use geometry::warm_start_guess;
 pub use initial::initial_guess;
@@ -70,7 +71,7 @@ impl Objective for EnergyObjective<'_> {
         self.0.value_gradient(x, grad)
     }
     fn residual(&self, grad: &[f64]) -> f64 {
-        TotalEnergy::max_nodal_force(grad)
+        self.0.nodal_force_measure(grad)
     }
     fn value_offset(&self) -> f64 {
         self.0.value_offset()
@@ -129,6 +130,9 @@ pub struct Scene {
     last_report: SolveReport,
     /// What the scene's parts take, for the memory limit of the workspaces built on demand.
     memory: MemoryEstimate,
+    /// The net's mirror symmetry in z = 0, if it has one and the settings allow its use
+    /// (`symmetry.rs`).
+    mirror: Option<crate::net::Mirror>,
     /// Wall-clock deadline of the solve under way (`SolverSettings::max_seconds`).
     deadline: Option<std::time::Instant>,
 }
@@ -228,6 +232,7 @@ impl Scene {
             _ => TotalEnergy::new(net, config.law.clone(), SlackStiffness::default()),
         };
         let n = net.nodes.len();
+        let mirror = symmetry::usable_mirror(s.symmetry, net, energy.bending().is_some());
         let mut scene = Scene {
             settings: config.solver,
             loads,
@@ -264,6 +269,7 @@ impl Scene {
                 false,
             ),
             memory,
+            mirror,
             deadline: None,
         };
         let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs)?;

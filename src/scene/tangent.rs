@@ -56,6 +56,7 @@ impl Scene {
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
         let n = x.len();
+        self.choose_reduction(inputs, Some(change), x);
         let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
         let (motion, dradial) = self
             .geometry
@@ -97,12 +98,9 @@ impl Scene {
             warm.forget_factorisation();
         }
         self.energy.set_reference(x);
-        let free = self.energy.free_nodes().to_vec();
         let dim = self.energy.dim();
         let mut rhs = vec![0.0; dim];
-        for (f, &node) in free.iter().enumerate() {
-            rhs[3 * f..3 * f + 3].copy_from_slice(b[node].as_slice());
-        }
+        self.energy.gather(&b, 1.0, &mut rhs);
         let mut dz = vec![0.0; dim];
         let zero = vec![0.0; dim];
         let mut system = Equilibrium::new(
@@ -132,9 +130,11 @@ impl Scene {
             }
             Err(e) => return Err(SceneError::Config(format!("tangent: {e}"))),
         }
+        let mut delta = vec![Vector3::zeros(); n];
+        self.energy.scatter(&dz, &mut delta);
         let mut dx = lift;
-        for (f, &node) in free.iter().enumerate() {
-            dx[node] += Vector3::new(dz[3 * f], dz[3 * f + 1], dz[3 * f + 2]);
+        for (d, e) in dx.iter_mut().zip(&delta) {
+            *d += e;
         }
         Ok(dx)
     }

@@ -105,6 +105,8 @@ pub struct SolveReport {
     /// Krylov products of the predictor–corrector (each one triangular-solve pair with the kept
     /// factorisation and one Jacobian product).
     pub krylov_products: usize,
+    /// Whether the last solve was of the mirror-symmetric half of the net (`solver.symmetry`).
+    pub mirrored: bool,
 }
 
 impl SolveReport {
@@ -121,6 +123,7 @@ impl SolveReport {
             gradients: 0,
             load_updates: 0,
             krylov_products: 0,
+            mirrored: false,
         }
     }
 }

@@ -1,0 +1,294 @@
+//! The energy on the mirror-symmetric displacements only: a scene that keeps the net's mirror
+//! symmetry in z = 0 (`net::Mirror`) solves for one node of each mirror pair and for the
+//! in-plane motion of the nodes on the plane — half the unknowns, a factorisation several times
+//! cheaper — while the energy, its gradient and its Hessian stay those of the whole net.
+//!
+//! With `P` the map from reduced to full displacements (`z = P y`: a pair's second node moves
+//! as the mirror image of the first, a node on the plane keeps z = 0), the reduced energy is
+//! `E(P y)`, its gradient `Pᵀ ∇E` and its Hessian `Pᵀ H P`, exactly (the chain rule, not an
+//! approximation): every minimiser and the corrector work on it unchanged. The z unknown of a
+//! node on the plane maps to nothing; it is kept (so that every node is a block of three) with
+//! a zero gradient and its own diagonal entry of `H` alone, so it stays at 0.
+//!
+//! The stopping measure is the largest nodal force of the whole net: a pair's reduced force is
+//! the sum of two mirror-image forces of equal size, so it is halved.
+
+use super::{HessianPattern, TotalEnergy, FIXED};
+use crate::net::Mirror;
+use nalgebra::Vector3;
+use std::cell::RefCell;
+
+/// The reduction of one energy's unknowns to its mirror-symmetric ones.
+#[derive(Clone, Debug)]
+pub(super) struct Fold {
+    /// Reduced unknown of each full unknown.
+    target: Vec<usize>,
+    /// Sign of each full unknown in terms of its reduced one: 1, −1 (a pair's second z), or 0
+    /// (a plane node's z, held at 0).
+    sign: Vec<f64>,
+    /// Nodes each reduced block stands for (2 for a pair, 1 on the plane).
+    multiplicity: Vec<f64>,
+    /// Lower-triangle pattern of the reduced Hessian (same layout as the full one).
+    pub pattern: HessianPattern,
+    /// Where each stored full Hessian entry goes in the reduced values, and with what factor
+    /// (0: nowhere).
+    entries: Vec<(usize, f64)>,
+    /// Scratch: full displacements, gradient and Hessian values.
+    full_z: RefCell<Vec<f64>>,
+    full_g: RefCell<Vec<f64>>,
+    full_h: RefCell<Vec<f64>>,
+    /// The node map, for symmetrising references.
+    pub mirror: Mirror,
+}
+
+impl Fold {
+    /// The fold of the unknowns `node_unknown` / `free_nodes` (3 per free node) with the full
+    /// Hessian pattern `full` under `mirror`.
+    pub fn new(
+        mirror: &Mirror,
+        node_unknown: &[usize],
+        free_nodes: &[usize],
+        full: &HessianPattern,
+    ) -> Fold {
+        let nf = free_nodes.len();
+        // Reduced block of each full block: the pair's lower block is its representative.
+        let mut block = vec![FIXED; nf];
+        let mut multiplicity = Vec::with_capacity(nf / 2 + 1);
+        for (f, &node) in free_nodes.iter().enumerate() {
+            let g = node_unknown[mirror.image(node)];
+            if g >= f {
+                block[f] = multiplicity.len();
+                multiplicity.push(if g == f { 1.0 } else { 2.0 });
+            }
+        }
+        let mut target = vec![0; 3 * nf];
+        let mut sign = vec![0.0; 3 * nf];
+        for (f, &node) in free_nodes.iter().enumerate() {
+            let g = node_unknown[mirror.image(node)];
+            let r = block[f.min(g)];
+            for c in 0..3 {
+                target[3 * f + c] = 3 * r + c;
+                sign[3 * f + c] = match (c, g == f, g > f) {
+                    (2, true, _) => 0.0,
+                    (2, false, false) => -1.0,
+                    _ => 1.0,
+                };
+            }
+        }
+        let nr = multiplicity.len();
+        let mut higher: Vec<Vec<usize>> = vec![Vec::new(); nr];
+        for j in 0..full.dim {
+            for &i in &full.row_idx[full.col_ptr[j]..full.col_ptr[j + 1]] {
+                let (ri, rj) = (target[i] / 3, target[j] / 3);
+                if ri != rj {
+                    higher[ri.min(rj)].push(ri.max(rj));
+                }
+            }
+        }
+        let dim = 3 * nr;
+        let mut col_ptr = Vec::with_capacity(dim + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for (r, h) in higher.iter_mut().enumerate() {
+            h.sort_unstable();
+            h.dedup();
+            for b in 0..3 {
+                row_idx.extend((b..3).map(|a| 3 * r + a));
+                for &g in h.iter() {
+                    row_idx.extend([3 * g, 3 * g + 1, 3 * g + 2]);
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let position = |row: usize, col: usize| {
+            let rows = &row_idx[col_ptr[col]..col_ptr[col + 1]];
+            col_ptr[col] + rows.binary_search(&row).expect("reduced pattern holds it")
+        };
+        let mut entries = Vec::with_capacity(full.row_idx.len());
+        for j in 0..full.dim {
+            for &i in &full.row_idx[full.col_ptr[j]..full.col_ptr[j + 1]] {
+                let (ti, tj) = (target[i], target[j]);
+                let factor = sign[i] * sign[j];
+                entries.push(if i == j {
+                    // A plane node's z keeps its own diagonal entry alone.
+                    (position(ti, ti), 1.0)
+                } else if factor == 0.0 {
+                    (0, 0.0)
+                } else if ti == tj {
+                    // The entry and its transpose both land on the diagonal.
+                    (position(ti, ti), 2.0 * factor)
+                } else {
+                    (position(ti.max(tj), ti.min(tj)), factor)
+                });
+            }
+        }
+        Fold {
+            target,
+            sign,
+            multiplicity,
+            pattern: HessianPattern {
+                dim,
+                col_ptr,
+                row_idx,
+            },
+            entries,
+            full_z: RefCell::new(vec![0.0; 3 * nf]),
+            full_g: RefCell::new(vec![0.0; 3 * nf]),
+            full_h: RefCell::new(vec![0.0; full.row_idx.len()]),
+            mirror: mirror.clone(),
+        }
+    }
+
+    /// `full = P y`.
+    pub fn expand(&self, y: &[f64], full: &mut [f64]) {
+        for ((f, &t), &s) in full.iter_mut().zip(&self.target).zip(&self.sign) {
+            *f = s * y[t];
+        }
+    }
+
+    /// `y += scale Pᵀ full`.
+    pub fn add_folded(&self, full: &[f64], scale: f64, y: &mut [f64]) {
+        for ((f, &t), &s) in full.iter().zip(&self.target).zip(&self.sign) {
+            y[t] += scale * s * f;
+        }
+    }
+
+    /// `y += scale Pᵀ f` for the per-node forces `per_node` of the free nodes `free_nodes`
+    /// (in full unknown order).
+    pub fn add_folded_nodal(
+        &self,
+        free_nodes: &[usize],
+        per_node: &[Vector3<f64>],
+        scale: f64,
+        y: &mut [f64],
+    ) {
+        for (f, &node) in free_nodes.iter().enumerate() {
+            for (c, &force) in per_node[node].iter().enumerate() {
+                let k = 3 * f + c;
+                y[self.target[k]] += scale * self.sign[k] * force;
+            }
+        }
+    }
+
+    /// Runs `full(z, g)` on the expanded `y` and folds its gradient into `grad`.
+    pub fn gradient<R>(
+        &self,
+        y: &[f64],
+        grad: &mut [f64],
+        full: impl FnOnce(&[f64], &mut [f64]) -> R,
+    ) -> R {
+        let mut z = self.full_z.borrow_mut();
+        let mut g = self.full_g.borrow_mut();
+        self.expand(y, &mut z);
+        let result = full(&z, &mut g);
+        grad.iter_mut().for_each(|v| *v = 0.0);
+        self.add_folded(&g, 1.0, grad);
+        result
+    }
+
+    /// Runs `full(z)` on the expanded `y`.
+    pub fn at<R>(&self, y: &[f64], full: impl FnOnce(&[f64]) -> R) -> R {
+        let mut z = self.full_z.borrow_mut();
+        self.expand(y, &mut z);
+        full(&z)
+    }
+
+    /// Runs `full(z, h)` (full Hessian values) on the expanded `y` and folds them into
+    /// `values` (reduced pattern).
+    pub fn hessian(&self, y: &[f64], values: &mut [f64], full: impl FnOnce(&[f64], &mut [f64])) {
+        let mut z = self.full_z.borrow_mut();
+        let mut h = self.full_h.borrow_mut();
+        self.expand(y, &mut z);
+        full(&z, &mut h);
+        values.iter_mut().for_each(|v| *v = 0.0);
+        for (&(k, factor), &v) in self.entries.iter().zip(h.iter()) {
+            if factor != 0.0 {
+                values[k] += factor * v;
+            }
+        }
+    }
+
+    /// The largest nodal force of the whole net from a reduced gradient, N (NaN if any is).
+    pub fn largest_nodal_force(&self, grad: &[f64]) -> f64 {
+        super::largest(
+            grad.chunks_exact(3)
+                .zip(&self.multiplicity)
+                .map(|(g, m)| (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() / m),
+        )
+    }
+}
+
+/// The reduction as the energy's interface: the unknowns' map to nodes and their measure.
+impl TotalEnergy {
+    /// Restricts the unknowns to the displacements that keep `mirror`'s symmetry (`Some`: the
+    /// scene keeps it; the reference is then symmetrised when set) or lifts the restriction
+    /// (`None`). `mirror` must be a symmetry of this energy's net (`Mirror::of`).
+    pub fn set_mirror(&mut self, mirror: Option<&Mirror>) {
+        self.fold = mirror.map(|m| {
+            Box::new(Fold::new(
+                m,
+                &self.node_unknown,
+                &self.free_nodes,
+                &self.pattern,
+            ))
+        });
+        if self.fold.is_some() {
+            let reference = std::mem::take(&mut self.reference);
+            self.set_reference(&reference);
+        }
+    }
+
+    /// Whether the unknowns are the mirror-symmetric ones (see [`TotalEnergy::set_mirror`]).
+    pub fn is_folded(&self) -> bool {
+        self.fold.is_some()
+    }
+
+    /// Bytes the reduction of [`TotalEnergy::set_mirror`] takes, known before it is built:
+    /// per full unknown its reduced index, sign, full displacement, gradient and at most one
+    /// reduced column start and node image (6 words); per stored Hessian entry its place and
+    /// factor, full value and at most one reduced row index (4 words).
+    pub fn fold_bytes(&self) -> usize {
+        let word = std::mem::size_of::<f64>();
+        let (unknowns, entries) = (3 * self.free_nodes.len(), self.pattern.row_idx.len());
+        word.saturating_mul(6)
+            .saturating_mul(unknowns)
+            .saturating_add(word.saturating_mul(4).saturating_mul(entries))
+    }
+
+    /// Sets `out[node]` (m) of every free node to its displacement in the unknowns `v`.
+    pub fn scatter(&self, v: &[f64], out: &mut [Vector3<f64>]) {
+        let put = |z: &[f64], out: &mut [Vector3<f64>]| {
+            for (f, &node) in self.free_nodes.iter().enumerate() {
+                out[node] = Vector3::new(z[3 * f], z[3 * f + 1], z[3 * f + 2]);
+            }
+        };
+        match &self.fold {
+            Some(fold) => fold.at(v, |z| put(z, out)),
+            None => put(v, out),
+        }
+    }
+
+    /// Adds `scale` × the per-node forces `per_node` (N) of the free nodes to `out`, in the
+    /// unknowns' coordinates (folded: the forces' share on the symmetric displacements).
+    pub fn gather(&self, per_node: &[Vector3<f64>], scale: f64, out: &mut [f64]) {
+        match &self.fold {
+            Some(fold) => fold.add_folded_nodal(&self.free_nodes, per_node, scale, out),
+            None => {
+                for (f, &node) in self.free_nodes.iter().enumerate() {
+                    for c in 0..3 {
+                        out[3 * f + c] += scale * per_node[node][c];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The stopping measure of a gradient in the unknowns: the largest nodal force of the
+    /// whole net, N (see [`TotalEnergy::max_nodal_force`]; folded, a pair's share halved).
+    pub fn nodal_force_measure(&self, grad: &[f64]) -> f64 {
+        match &self.fold {
+            Some(fold) => fold.largest_nodal_force(grad),
+            None => Self::max_nodal_force(grad),
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! The mirror symmetry of a net in the plane z = 0: an involution σ of the nodes that maps
+//! the net onto itself, twines onto twines of the same rest length and fixed nodes onto fixed
+//! nodes, with the node positions of the layout mirrored (`(x, y, z) → (x, y, −z)`).
+//!
+//! Found from the net alone — positions matched to their mirror images, then the topology
+//! checked — so a net of any family (or from a file) has one exactly when it is mirror
+//! symmetric: nothing is assumed from the generator's conventions. Whether a *scene* keeps the
+//! symmetry (its opening, flow and loads) is the scene's question (`scene/symmetry.rs`).
+
+use super::Net;
+use nalgebra::Vector3;
+use std::collections::HashMap;
+
+/// Relative distance (to the net's extent) within which a node counts as the mirror image of
+/// another: the layout's positions come from trigonometric formulas, equal to rounding.
+const MATCH: f64 = 1e-9;
+
+/// The mirror map of a net's nodes in the plane z = 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mirror {
+    image: Vec<usize>,
+}
+
+/// The mirror image of a vector in the plane z = 0.
+#[inline]
+pub fn reflect(v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, -v.z)
+}
+
+impl Mirror {
+    /// The mirror symmetry of `net` in the plane z = 0, if it has one.
+    pub fn of(net: &Net) -> Option<Mirror> {
+        let extent = net
+            .nodes
+            .iter()
+            .flat_map(|p| p.iter().map(|c| c.abs()))
+            .fold(0.0, f64::max);
+        let cell = (MATCH * extent).max(f64::MIN_POSITIVE);
+        let key = |p: &Vector3<f64>| p.map(|c| (c / cell).round() as i64);
+        let mut at: HashMap<[i64; 3], usize> = HashMap::with_capacity(net.nodes.len());
+        for (i, p) in net.nodes.iter().enumerate() {
+            let k = key(p);
+            if at.insert([k.x, k.y, k.z], i).is_some() {
+                return None; // two nodes in one cell: no unique matching
+            }
+        }
+        let mut image = Vec::with_capacity(net.nodes.len());
+        for p in &net.nodes {
+            let m = reflect(p);
+            let k = key(&m);
+            // A rounding-sized difference may fall across a cell boundary: the neighbours too.
+            let found = (-1..=1)
+                .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| (dx, dy, dz))))
+                .filter_map(|(dx, dy, dz)| at.get(&[k.x + dx, k.y + dy, k.z + dz]).copied())
+                .find(|&j| (net.nodes[j] - m).norm() <= 2.0 * cell)?;
+            image.push(found);
+        }
+        let mirror = Mirror { image };
+        mirror.maps_onto_itself(net).then_some(mirror)
+    }
+
+    /// Whether σ is an involution that keeps the fixed nodes and the twines with their rest
+    /// lengths (the elastic energy is then invariant under the mirror).
+    fn maps_onto_itself(&self, net: &Net) -> bool {
+        let involution = self
+            .image
+            .iter()
+            .enumerate()
+            .all(|(i, &j)| self.image[j] == i);
+        let fixed = (0..net.nodes.len()).all(|i| net.fixed[i] == net.fixed[self.image[i]]);
+        if !(involution && fixed) {
+            return false;
+        }
+        let pair = |a: usize, b: usize| (a.min(b), a.max(b));
+        let mut twines: HashMap<(usize, usize), f64> = HashMap::with_capacity(net.twines.len());
+        for t in &net.twines {
+            twines.insert(pair(t.a, t.b), t.rest_length);
+        }
+        net.twines.iter().all(|t| {
+            twines
+                .get(&pair(self.image[t.a], self.image[t.b]))
+                .is_some_and(|&l| l == t.rest_length)
+        })
+    }
+
+    /// The mirror image σ(i) of node `i`.
+    pub fn image(&self, i: usize) -> usize {
+        self.image[i]
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.image.len()
+    }
+
+    /// Whether the map is empty (a net has at least one node: never).
+    pub fn is_empty(&self) -> bool {
+        self.image.is_empty()
+    }
+
+    /// Largest distance of a node of `positions` from the mirror image of its image, m (0 for
+    /// exactly symmetric positions).
+    pub fn asymmetry(&self, positions: &[Vector3<f64>]) -> f64 {
+        positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p - reflect(&positions[self.image[i]])).norm())
+            .fold(0.0, f64::max)
+    }
+
+    /// Makes `positions` exactly symmetric: each node pair set to the mean of one and the
+    /// mirror image of the other, nodes on the plane put on it.
+    pub fn symmetrise(&self, positions: &mut [Vector3<f64>]) {
+        self.symmetrise_where(positions, |_| true);
+    }
+
+    /// As [`Mirror::symmetrise`], for the nodes where `which` holds only (it must hold for
+    /// both nodes of a pair or neither: e.g. the free nodes, as σ keeps the fixed ones).
+    pub fn symmetrise_where(&self, positions: &mut [Vector3<f64>], which: impl Fn(usize) -> bool) {
+        for i in 0..positions.len() {
+            let j = self.image[i];
+            if j < i || !which(i) {
+                continue;
+            }
+            let mean = 0.5 * (positions[i] + reflect(&positions[j]));
+            positions[i] = mean;
+            positions[j] = reflect(&mean);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::{Codend, CodendSpec, MeshType, Opening, Twine};
+
+    fn codend(mesh: MeshType, around: usize) -> Net {
+        let spec = CodendSpec {
+            meshes_around: around,
+            meshes_along: 6,
+            mesh_side: 0.1,
+        };
+        Codend::with_mesh(spec, mesh, Opening::Ellipse { a: 0.25, b: 0.2 })
+            .expect("valid cod-end")
+            .net
+    }
+
+    #[test]
+    fn every_mesh_family_on_an_ellipse_is_mirror_symmetric_in_z() {
+        for mesh in [
+            MeshType::Diamond,
+            MeshType::T90 { knot_side: 0.02 },
+            MeshType::Square,
+        ] {
+            for around in [20, 21] {
+                let net = codend(mesh, around);
+                let mirror = Mirror::of(&net).unwrap_or_else(|| panic!("{mesh:?} {around}"));
+                assert_eq!(mirror.len(), net.nodes.len());
+                // The layout itself is symmetric to rounding (trigonometric positions).
+                assert!(mirror.asymmetry(&net.nodes) < 1e-12, "{mesh:?} {around}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_net_broken_by_one_rest_length_or_one_position_has_no_mirror() {
+        let net = codend(MeshType::Diamond, 20);
+        let mut longer = net.clone();
+        longer.twines[7].rest_length *= 1.01;
+        assert!(Mirror::of(&longer).is_none());
+        let mut moved = net.clone();
+        let free = (0..moved.nodes.len()).find(|&i| !moved.fixed[i]).unwrap();
+        moved.nodes[free].z += 1e-3;
+        assert!(Mirror::of(&moved).is_none());
+        let mut extra = net;
+        let (a, b) = (extra.twines[0].a, extra.twines[3].b);
+        extra.twines.push(Twine {
+            a,
+            b,
+            rest_length: 0.1,
+        });
+        // Only when the new twine happens to be its own mirror image does the map survive.
+        if let Some(m) = Mirror::of(&extra) {
+            assert!((m.image(a) == a && m.image(b) == b) || (m.image(a) == b && m.image(b) == a));
+        }
+    }
+
+    #[test]
+    fn symmetrise_makes_positions_exactly_symmetric() {
+        let net = codend(MeshType::T90 { knot_side: 0.02 }, 20);
+        let mirror = Mirror::of(&net).unwrap();
+        let mut p = net.nodes.clone();
+        for (i, q) in p.iter_mut().enumerate() {
+            q.z += 1e-6 * (i as f64).sin();
+        }
+        assert!(mirror.asymmetry(&p) > 1e-7);
+        mirror.symmetrise(&mut p);
+        assert_eq!(mirror.asymmetry(&p), 0.0);
+    }
+}

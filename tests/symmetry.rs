@@ -1,0 +1,312 @@
+//! The mirror reduction (issue 12: skip what a symmetric scene does not need): the folded
+//! energy's derivatives against finite differences of its own values, the reduced solve
+//! against the full solve on symmetric scenes, and the full net wherever an input breaks the
+//! symmetry.
+
+mod common;
+
+use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
+use codend::net::{reflect, Codend, Mirror, NetFile, Opening};
+use codend::scene::{
+    CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
+};
+use common::{dense_hessian, fd_gradient, fd_hessian, gradient, largest_gap, small_codend_energy};
+use nalgebra::Vector3;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+/// Finite-difference step, m: the small net's twines are 5 cm, its displacements here 1 mm.
+const H: f64 = 1e-6;
+
+/// No slack-twine regularisation: the Hessian is then the exact second derivative.
+const EXACT: SlackStiffness = SlackStiffness {
+    axial_fraction: 0.0,
+    sideways_fraction: 0.0,
+};
+
+const ELLIPSE: Opening = Opening::Ellipse { a: 0.2, b: 0.14 };
+
+/// Solver tolerance of the scene comparisons, N.
+const TIGHT: f64 = 1e-9;
+
+/// How far two equilibria solved to `TIGHT` may be apart, m: each within 1e-9 N of the
+/// equilibrium, so within 2e-9 N × the compliance of the net's softest mode (the cod-end
+/// swinging sideways, of order 1 m/N on the small net under a yawed flow) of each other.
+/// Measured: at most 7e-10 m (Morison drag with the catch).
+const SAME_EQUILIBRIUM: f64 = 2e-9;
+
+/// The small cod-end on the ellipse and its (unfolded, unregularised) energy under the
+/// paper's loads at a flow yawed 20° in the x–y plane, referenced at the cone.
+fn yawed_energy() -> (Codend, TotalEnergy) {
+    let (codend, mut energy) = small_codend_energy(ELLIPSE, EXACT);
+    let yaw = 20f64.to_radians();
+    let flow = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    let net = &codend.net;
+    let radial: Vec<_> = (0..net.nodes.len())
+        .map(|i| codend.radial_direction(i))
+        .collect();
+    let mut loads = vec![Vector3::zeros(); net.nodes.len()];
+    LoadModel::paper().nodal_loads(net, &radial, flow, &mut loads);
+    energy.set_loads(&loads);
+    (codend, energy)
+}
+
+/// The small cod-end's energy on the ellipse under a flow yawed 20° in the x–y plane (which
+/// keeps the mirror z → −z), folded, at a random symmetric displacement of ~1 mm.
+fn folded_case(seed: u64) -> (TotalEnergy, Vec<f64>, Mirror) {
+    let (codend, mut energy) = yawed_energy();
+    let mirror = Mirror::of(&codend.net).expect("the cod-end on an ellipse is mirror symmetric");
+    energy.set_mirror(Some(&mirror));
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let z = (0..energy.dim())
+        .map(|_| rng.gen_range(-1e-3..1e-3))
+        .collect();
+    (energy, z, mirror)
+}
+
+#[test]
+fn the_folded_energy_has_the_gradient_and_hessian_of_its_own_values() {
+    for seed in 0..3 {
+        let (energy, z, _) = folded_case(seed);
+        let g = gradient(&energy, &z);
+        let fd = fd_gradient(&energy, &z, H);
+        let scale = g.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+        for (j, (a, e)) in g.iter().zip(&fd).enumerate() {
+            // Central differences: truncation h²·I'''/6 and rounding ε·|I|/h, both ≪ 1e-6.
+            assert!(
+                (a - e).abs() <= 1e-6 * scale,
+                "gradient {j}: {a} against {e}"
+            );
+        }
+        let h = dense_hessian(&energy, &z);
+        let fd = fd_hessian(&energy, &z, H);
+        let scale = h.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+        for i in 0..h.nrows() {
+            for j in 0..h.ncols() {
+                // The kept diagonal of a plane node's z (its gradient is 0 by construction)
+                // is the one entry no difference sees.
+                if i == j && g[i] == 0.0 && fd[(i, j)] == 0.0 {
+                    continue;
+                }
+                let (a, e) = (h[(i, j)], fd[(i, j)]);
+                // As for the full Hessian (tests/derivatives.rs): truncation and rounding of
+                // the differenced gradient are below 1e-7 of the largest entry.
+                assert!(
+                    (a - e).abs() <= 1e-6 * scale,
+                    "Hessian ({i}, {j}): {a} against {e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_folded_unknowns_move_the_net_symmetrically_and_measure_its_largest_force() {
+    let (energy, z, mirror) = folded_case(7);
+    let p = common::positions_of(&energy, &z);
+    // Free knots exactly mirror images; the fixed ones stay where the opening put them, mirror
+    // images to the rounding of its trigonometric formulas.
+    let net = Codend::new(common::small_spec(), ELLIPSE).unwrap().net;
+    for (i, q) in p.iter().enumerate() {
+        let gap = (q - reflect(&p[mirror.image(i)])).norm();
+        if net.fixed[i] {
+            assert!(gap <= 1e-15, "fixed knot {i}: {gap:e} m");
+        } else {
+            assert_eq!(gap, 0.0, "free knot {i}");
+        }
+    }
+    // The same energy unfolded, at the same (symmetric) positions.
+    let (_, mut full) = yawed_energy();
+    full.set_reference(&p);
+    let zero = vec![0.0; full.dim()];
+    let g_full = gradient(&full, &zero);
+    let g_folded = gradient(&energy, &z);
+    let largest = TotalEnergy::max_nodal_force(&g_full);
+    let measured = energy.nodal_force_measure(&g_folded);
+    // The same forces summed in another order: rounding of a few terms of ~1 N.
+    assert!(
+        (measured - largest).abs() <= 1e-12 * largest,
+        "{measured} against {largest}"
+    );
+    // And the full gradient of a symmetric shape is symmetric (forces mirror images).
+    let forces: Vec<Vector3<f64>> = g_full
+        .chunks_exact(3)
+        .map(|c| Vector3::new(c[0], c[1], c[2]))
+        .collect();
+    let free = full.free_nodes();
+    for (f, &node) in free.iter().enumerate() {
+        let image = free.iter().position(|&n| n == mirror.image(node)).unwrap();
+        assert!((forces[f] - reflect(&forces[image])).norm() <= 1e-12 * largest);
+    }
+}
+
+fn config(loads: LoadModel, blocked: f64, flow: Vector3<f64>, symmetry: Symmetry) -> SceneConfig {
+    SceneConfig {
+        net: NetSource::Codend(common::small_spec()),
+        opening: ELLIPSE,
+        loads,
+        flow: flow.into(),
+        catch: CatchSettings {
+            blocked_meshes: blocked,
+            ..Default::default()
+        },
+        solver: SolverSettings {
+            tolerance: TIGHT,
+            symmetry,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn yawed(degrees: f64, speed: f64) -> Vector3<f64> {
+    let yaw = degrees.to_radians();
+    Vector3::new(speed * yaw.cos(), speed * yaw.sin(), 0.0)
+}
+
+#[test]
+fn a_symmetric_scene_solves_the_half_net_to_the_full_nets_equilibrium() {
+    let cases = [
+        (LoadModel::paper(), 0.0, yawed(0.0, 1.0)),
+        (LoadModel::paper(), 0.0, yawed(25.0, 1.2)),
+        (LoadModel::morison(), 0.0, yawed(10.0, 1.0)),
+        (LoadModel::morison(), 2.0, yawed(5.0, 1.0)),
+    ];
+    for (loads, blocked, flow) in cases {
+        let half = Scene::new(&config(loads, blocked, flow, Symmetry::Auto), None).unwrap();
+        let whole = Scene::new(&config(loads, blocked, flow, Symmetry::Off), None).unwrap();
+        assert!(
+            half.last_report().mirrored,
+            "{loads:?} at {flow:?}: not reduced"
+        );
+        assert!(!whole.last_report().mirrored);
+        for scene in [&half, &whole] {
+            assert!(
+                scene.outputs().residual <= TIGHT,
+                "{loads:?}: {:?}",
+                scene.last_report()
+            );
+        }
+        let gap = largest_gap(half.positions(), whole.positions());
+        assert!(
+            gap <= SAME_EQUILIBRIUM,
+            "{loads:?} at {flow:?}: {gap:e} m apart"
+        );
+        // Warm steps along a turn keep reducing and keep agreeing.
+        let (mut half, mut whole) = (half, whole);
+        for k in 1..=3 {
+            let inputs = Inputs {
+                flow: yawed(3.0 * k as f64, 1.0 + 0.05 * k as f64),
+                ..half.inputs()
+            };
+            half.update(inputs).unwrap();
+            whole.update(inputs).unwrap();
+            assert!(half.last_report().mirrored);
+            let gap = largest_gap(half.positions(), whole.positions());
+            assert!(
+                gap <= SAME_EQUILIBRIUM,
+                "{loads:?} step {k}: {gap:e} m apart"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_input_that_breaks_the_mirror_is_solved_on_the_full_net() {
+    let mut rng = SmallRng::seed_from_u64(12);
+    let symmetric = yawed(10.0, 1.0);
+    let mut scene = Scene::new(
+        &config(LoadModel::paper(), 0.0, symmetric, Symmetry::Auto),
+        None,
+    )
+    .unwrap();
+    // The whole net along the same inputs, never reduced.
+    let mut whole = Scene::new(
+        &config(LoadModel::paper(), 0.0, symmetric, Symmetry::Off),
+        None,
+    )
+    .unwrap();
+    assert!(scene.last_report().mirrored);
+    for _ in 0..3 {
+        // A flow across the plane, of random size and sign.
+        let flow = Vector3::new(1.0, rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3));
+        let inputs = Inputs {
+            flow,
+            ..scene.inputs()
+        };
+        scene.update(inputs).unwrap();
+        whole.update(inputs).unwrap();
+        assert!(!scene.last_report().mirrored, "reduced at {flow:?}");
+        let gap = largest_gap(scene.positions(), whole.positions());
+        assert!(
+            gap <= SAME_EQUILIBRIUM,
+            "at {flow:?}: {gap:e} m from the whole net's"
+        );
+        // The equilibrium is not symmetric: what the reduction would have lost.
+        let mirror = Mirror::of(scene.net()).unwrap();
+        assert!(mirror.asymmetry(scene.positions()) > 1e-4);
+    }
+    // Back to a symmetric flow: reduced again, the same equilibrium as the full net's.
+    let inputs = Inputs {
+        flow: symmetric,
+        ..scene.inputs()
+    };
+    scene.update(inputs).unwrap();
+    whole.update(inputs).unwrap();
+    assert!(scene.last_report().mirrored);
+    assert!(largest_gap(scene.positions(), whole.positions()) <= SAME_EQUILIBRIUM);
+    // An opening that breaks it (every generated shape keeps it): the same net from a file
+    // with one opening knot raised 1 cm. The file's net is symmetric otherwise, and reduced.
+    let net = Codend::new(common::small_spec(), ELLIPSE).unwrap().net;
+    for (raise, reduced) in [(0.0, true), (0.01, false)] {
+        let mut file = NetFile::from_net(&net);
+        let first = net.fixed.iter().position(|&f| f).unwrap();
+        file.nodes[first][2] += raise;
+        let scene = Scene::new(
+            &SceneConfig {
+                net: NetSource::Inline(file),
+                ..config(LoadModel::paper(), 0.0, symmetric, Symmetry::Auto)
+            },
+            None,
+        )
+        .unwrap();
+        assert_eq!(
+            scene.last_report().mirrored,
+            reduced,
+            "opening knot raised {raise} m"
+        );
+    }
+}
+
+#[test]
+fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
+    let flow = yawed(15.0, 1.0);
+    let mut half =
+        Scene::new(&config(LoadModel::paper(), 0.0, flow, Symmetry::Auto), None).unwrap();
+    let mut whole =
+        Scene::new(&config(LoadModel::paper(), 0.0, flow, Symmetry::Off), None).unwrap();
+    let directions = [
+        Vector3::new(0.1, 0.0, 0.0),
+        Vector3::new(0.0, 0.1, 0.0),
+        // Across the plane: the reduced scene solves it on the full net.
+        Vector3::new(0.0, 0.0, 0.1),
+    ];
+    for d in directions {
+        let change = Inputs {
+            flow: d,
+            opening_a: 0.0,
+            opening_b: 0.01,
+            blocked_meshes: 0.0,
+        };
+        let a = half.tangent(&change).unwrap();
+        let b = whole.tangent(&change).unwrap();
+        let size = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        // Both solved to 1e-12 relative (the tangent's Krylov accuracy) at equilibria 1e-9 m
+        // apart; the net's first twines are stiff, so 1e-7 of the largest motion.
+        let gap = largest_gap(&a, &b);
+        assert!(
+            gap <= 1e-7 * size,
+            "direction {d:?}: {gap:e} against {size:e}"
+        );
+    }
+}
