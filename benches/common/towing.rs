@@ -197,6 +197,8 @@ pub fn single_changes(net: Net, method: StepMethod) -> Vec<(&'static str, Scenar
 /// Per-step statistics of one run.
 pub struct Run {
     name: String,
+    /// Communication step, s.
+    dt: f64,
     steps: usize,
     planned: usize,
     seconds: Vec<f64>,
@@ -294,6 +296,7 @@ impl Scenario {
         let planned = (self.duration / self.dt).round() as usize;
         let mut run = Run {
             name: self.name(),
+            dt: self.dt,
             steps: 0,
             planned,
             seconds: Vec::with_capacity(planned),
@@ -393,7 +396,7 @@ impl Run {
 
     pub fn table_row(&self) -> String {
         let median = percentile(&self.seconds, 0.5);
-        let dt = self.name_dt();
+        let dt = self.dt;
         let its: Vec<f64> = self.reports.iter().map(|r| r.iterations as f64).collect();
         let per_step = |f: fn(&SolveReport) -> usize| {
             self.reports.iter().map(f).sum::<usize>() as f64 / self.reports.len().max(1) as f64
@@ -423,13 +426,5 @@ impl Run {
                 .map(|f| format!(" (first: {f})"))
                 .unwrap_or_default()
         )
-    }
-
-    fn name_dt(&self) -> f64 {
-        if self.name.ends_with("100 Hz") {
-            0.01
-        } else {
-            0.1
-        }
     }
 }
