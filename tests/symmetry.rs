@@ -5,7 +5,7 @@
 
 mod common;
 
-use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
+use codend::model::{LoadModel, Parity, SlackStiffness, TotalEnergy};
 use codend::net::{reflect, Codend, Mirror, NetFile, Opening};
 use codend::scene::{
     CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
@@ -66,8 +66,14 @@ fn folded_case(seed: u64) -> (TotalEnergy, Vec<f64>, Mirror) {
 
 #[test]
 fn the_folded_energy_has_the_gradient_and_hessian_of_its_own_values() {
-    for seed in 0..3 {
-        let (energy, z, _) = folded_case(seed);
+    for (seed, parity) in [
+        (0, Parity::Even),
+        (1, Parity::Even),
+        (2, Parity::Odd),
+        (3, Parity::Odd),
+    ] {
+        let (mut energy, z, _) = folded_case(seed);
+        energy.set_parity(parity);
         let g = gradient(&energy, &z);
         let fd = fd_gradient(&energy, &z, H);
         let scale = g.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
@@ -288,7 +294,7 @@ fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
     let directions = [
         Vector3::new(0.1, 0.0, 0.0),
         Vector3::new(0.0, 0.1, 0.0),
-        // Across the plane: the reduced scene solves it on the full net.
+        // Across the plane: the reduced scene solves it on the reversed half.
         Vector3::new(0.0, 0.0, 0.1),
     ];
     for d in directions {
@@ -301,11 +307,12 @@ fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
         let a = half.tangent(&change).unwrap();
         let b = whole.tangent(&change).unwrap();
         let size = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        // Both solved to 1e-12 relative (the tangent's Krylov accuracy) at equilibria 1e-9 m
-        // apart; the net's first twines are stiff, so 1e-7 of the largest motion.
+        // Both solved to 1e-12 relative (the tangent's Krylov accuracy) at equilibria ~1e-12 m
+        // apart (measured), amplified by the stiff first twines: measured 2e-10 of the largest
+        // motion in each direction, flow.z on the reversed half included.
         let gap = largest_gap(&a, &b);
         assert!(
-            gap <= 1e-7 * size,
+            gap <= 1e-9 * size,
             "direction {d:?}: {gap:e} against {size:e}"
         );
     }

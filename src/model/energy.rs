@@ -24,6 +24,8 @@ mod bending_terms;
 mod fold;
 mod linearised;
 
+pub use fold::Parity;
+
 /// The largest of non-negative values, 0 for none, NaN if any is NaN.
 pub fn largest(values: impl Iterator<Item = f64>) -> f64 {
     values.fold(0.0, |m, v| {

@@ -17,7 +17,7 @@ pub use axisymmetric::AxisymmetricCodend;
 pub use bending::KnotBending;
 pub use catch::CatchRegion;
 pub use cyclic::CyclicSector;
-pub use energy::{largest, HessianPattern, SlackStiffness, TotalEnergy};
+pub use energy::{largest, HessianPattern, Parity, SlackStiffness, TotalEnergy};
 pub use law::{LawError, TwineLaw};
 pub use loads::LoadModel;
 pub use outputs::{largest_residual_force, NetForces, Summary, SummaryChange};

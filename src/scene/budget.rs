@@ -512,7 +512,10 @@ impl Scene {
         Workspaces {
             newton: self.newton_bytes(),
             follower_factor: self.follower_factor_bytes(),
-            warm_factor: self.warm.as_ref().map(|w| w.factor_bytes()),
+            warm_factor: [&self.warm, &self.warm_odd]
+                .iter()
+                .filter_map(|w| w.as_ref().map(|w| w.factor_bytes()))
+                .reduce(usize::saturating_add),
             mirror_fold: self.energy.is_folded().then(|| self.energy.fold_bytes()),
         }
     }

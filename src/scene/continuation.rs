@@ -118,7 +118,7 @@ impl Scene {
         self.geometry
             .set_opening_size(target.opening_a, target.opening_b)?;
         let last = std::mem::take(&mut self.state.positions);
-        self.choose_reduction(&target, None, &last);
+        self.choose_reduction(&target, &last);
         self.state.positions = last;
         total.mirrored = self.energy.is_folded();
         self.tolerance = self.step_tolerance(&target)?;

@@ -103,6 +103,9 @@ pub struct Scene {
     follower: Option<FollowerWorkspace>,
     /// The predictor–corrector's workspace and kept factorisation, built on the first warm step.
     warm: Option<WarmStep>,
+    /// The same for the mirror-reversed half of a symmetric scene's displacements: the tangent
+    /// in a direction across the plane (`tangent.rs`).
+    warm_odd: Option<WarmStep>,
     /// The recent equilibria along the input path (the predictor's).
     history: History,
     /// Scratch: the extrapolated positions before rescaling.
@@ -241,6 +244,7 @@ impl Scene {
             cg: None,
             follower: None,
             warm: None,
+            warm_odd: None,
             history: History::default(),
             predicted: Vec::with_capacity(n),
             tangent_for_any_change: false,
@@ -372,7 +376,10 @@ impl Scene {
         if let Some(newton) = self.newton.as_mut() {
             newton.forget_factorisation();
         }
-        if let Some(warm) = self.warm.as_mut() {
+        for warm in [self.warm.as_mut(), self.warm_odd.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             warm.forget_factorisation();
         }
         self.history.clear();

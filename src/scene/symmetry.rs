@@ -9,8 +9,9 @@
 //! with a z component, a tilted or asymmetric opening) is solved on the full net. Never
 //! assumed: checked on every solve, and the report says which was used (`mirrored`).
 //!
-//! The derivative in a direction that breaks the symmetry (d/d flow.z) is solved on the full
-//! net too (`Scene::tangent`).
+//! The motion under an input change that breaks the symmetry (d/d flow.z, a tangent) is the
+//! solve on the other half, the displacements the mirror reverses (`Parity::Odd`): at a
+//! symmetric equilibrium the Jacobian maps each half onto itself (`tangent.rs`).
 
 use super::{Inputs, Scene, Symmetry};
 use crate::net::{reflect, Mirror};
@@ -34,19 +35,12 @@ pub(super) fn usable_mirror(
 }
 
 impl Scene {
-    /// Solves the next step on the symmetric half when `target` keeps the mirror symmetry (and
-    /// so does the input change `direction` of a tangent: no flow across the plane), on the
-    /// whole net otherwise; a change of either drops the workspaces sized for the other (they
-    /// are rebuilt on use). The opening must already be at the target's size; the loads are
-    /// compared at `shape` (m per node) made symmetric.
-    pub(super) fn choose_reduction(
-        &mut self,
-        target: &Inputs,
-        direction: Option<&Inputs>,
-        shape: &[Vector3<f64>],
-    ) {
-        let keep = direction.is_none_or(|d| d.flow.z == 0.0)
-            && self.keeps_mirror(target, shape)
+    /// Solves the next step on the symmetric half when `target` keeps the mirror symmetry, on
+    /// the whole net otherwise; a change of either drops the workspaces sized for the other
+    /// (they are rebuilt on use). The opening must already be at the target's size; the loads
+    /// are compared at `shape` (m per node) made symmetric.
+    pub(super) fn choose_reduction(&mut self, target: &Inputs, shape: &[Vector3<f64>]) {
+        let keep = self.keeps_mirror(target, shape)
             && (self.energy.is_folded() || self.room_for_the_fold());
         if keep == self.energy.is_folded() {
             return;
@@ -57,6 +51,7 @@ impl Scene {
         self.cg = None;
         self.follower = None;
         self.warm = None;
+        self.warm_odd = None;
     }
 
     /// Whether the reduction fits in the memory limit beside the rest of the scene, its

@@ -12,6 +12,7 @@
 
 use super::corrector::Equilibrium;
 use super::{Inputs, Scene, SceneError};
+use crate::model::Parity;
 use nalgebra::Vector3;
 
 /// Relative accuracy (2-norm) of the tangent's linear solve, near double precision: outputs
@@ -48,6 +49,10 @@ impl Scene {
         result
     }
 
+    /// The tangent at the equilibrium `x` of `inputs`. On the symmetric half of a symmetric
+    /// scene a change with a flow across the plane is split: its symmetric part solved on the
+    /// kept half, its flow.z on the reversed half (the Jacobian keeps both at a symmetric
+    /// equilibrium), each with its own factorisation of this equilibrium.
     fn tangent_at(
         &mut self,
         x: &[Vector3<f64>],
@@ -55,8 +60,50 @@ impl Scene {
         change: &Inputs,
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
+        self.choose_reduction(inputs, x);
+        if !(self.energy.is_folded() && change.flow.z != 0.0) {
+            return self.tangent_of_half(x, inputs, change, rtol);
+        }
+        let kept = Inputs {
+            flow: Vector3::new(change.flow.x, change.flow.y, 0.0),
+            ..*change
+        };
+        let none = Inputs {
+            flow: Vector3::zeros(),
+            opening_a: 0.0,
+            opening_b: 0.0,
+            blocked_meshes: 0.0,
+        };
+        let across = Inputs {
+            flow: Vector3::new(0.0, 0.0, change.flow.z),
+            ..none
+        };
+        let mut dx = if kept == none {
+            vec![Vector3::zeros(); x.len()]
+        } else {
+            self.tangent_of_half(x, inputs, &kept, rtol)?
+        };
+        std::mem::swap(&mut self.warm, &mut self.warm_odd);
+        self.energy.set_parity(Parity::Odd);
+        let reversed = self.tangent_of_half(x, inputs, &across, rtol);
+        self.energy.set_parity(Parity::Even);
+        std::mem::swap(&mut self.warm, &mut self.warm_odd);
+        for (d, r) in dx.iter_mut().zip(&reversed?) {
+            *d += r;
+        }
+        Ok(dx)
+    }
+
+    /// The tangent for `change` on the unknowns as the energy has them (the whole net, or one
+    /// half of a symmetric one), with the warm steps' workspace in `self.warm`.
+    fn tangent_of_half(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+        change: &Inputs,
+        rtol: f64,
+    ) -> Result<Vec<Vector3<f64>>, SceneError> {
         let n = x.len();
-        self.choose_reduction(inputs, Some(change), x);
         let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
         let (motion, dradial) = self
             .geometry

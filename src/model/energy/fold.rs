@@ -18,21 +18,36 @@ use crate::net::Mirror;
 use nalgebra::Vector3;
 use std::cell::RefCell;
 
+/// Which half of the displacements the unknowns are: those the mirror keeps (`Even`: the
+/// equilibrium of a symmetric scene and its motion under symmetric input changes) or those it
+/// reverses (`Odd`: the motion under a flow across the plane, d/d flow.z, at a symmetric
+/// equilibrium). At a symmetric point the Hessian and the load Jacobian map each half onto
+/// itself, so a linear solve splits exactly into one per half.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parity {
+    Even,
+    Odd,
+}
+
 /// The reduction of one energy's unknowns to its mirror-symmetric ones.
 #[derive(Clone, Debug)]
 pub(super) struct Fold {
     /// Reduced unknown of each full unknown.
     target: Vec<usize>,
-    /// Sign of each full unknown in terms of its reduced one: 1, −1 (a pair's second z), or 0
-    /// (a plane node's z, held at 0).
-    sign: Vec<f64>,
+    /// Sign of each full unknown in terms of its reduced one, per parity: 1, −1 (even: a
+    /// pair's second z; odd: its second x and y), or 0 (held at 0 on the plane: even, a plane
+    /// node's z; odd, its x and y).
+    signs: [Vec<f64>; 2],
+    /// The active parity's index in `signs` and `factors`.
+    parity: usize,
     /// Nodes each reduced block stands for (2 for a pair, 1 on the plane).
     multiplicity: Vec<f64>,
     /// Lower-triangle pattern of the reduced Hessian (same layout as the full one).
     pub pattern: HessianPattern,
     /// Where each stored full Hessian entry goes in the reduced values, and with what factor
-    /// (0: nowhere).
-    entries: Vec<(usize, f64)>,
+    /// per parity (0: nowhere).
+    places: Vec<usize>,
+    factors: [Vec<f64>; 2],
     /// Scratch: full displacements, gradient and Hessian values.
     full_z: RefCell<Vec<f64>>,
     full_g: RefCell<Vec<f64>>,
@@ -62,17 +77,22 @@ impl Fold {
             }
         }
         let mut target = vec![0; 3 * nf];
-        let mut sign = vec![0.0; 3 * nf];
+        let mut signs = [vec![0.0; 3 * nf], vec![0.0; 3 * nf]];
         for (f, &node) in free_nodes.iter().enumerate() {
             let g = node_unknown[mirror.image(node)];
             let r = block[f.min(g)];
             for c in 0..3 {
                 target[3 * f + c] = 3 * r + c;
-                sign[3 * f + c] = match (c, g == f, g > f) {
-                    (2, true, _) => 0.0,
-                    (2, false, false) => -1.0,
-                    _ => 1.0,
-                };
+                // The mirror reverses z; an odd motion is reversed by it.
+                let reversed = c == 2;
+                for (parity, sign) in signs.iter_mut().enumerate() {
+                    let flips = reversed != (parity == 1);
+                    sign[3 * f + c] = match (g == f, g > f, flips) {
+                        (true, _, true) => 0.0,
+                        (false, false, true) => -1.0,
+                        _ => 1.0,
+                    };
+                }
             }
         }
         let nr = multiplicity.len();
@@ -104,34 +124,39 @@ impl Fold {
             let rows = &row_idx[col_ptr[col]..col_ptr[col + 1]];
             col_ptr[col] + rows.binary_search(&row).expect("reduced pattern holds it")
         };
-        let mut entries = Vec::with_capacity(full.row_idx.len());
+        let entries = full.row_idx.len();
+        let mut places = Vec::with_capacity(entries);
+        let mut factors = [Vec::with_capacity(entries), Vec::with_capacity(entries)];
         for j in 0..full.dim {
             for &i in &full.row_idx[full.col_ptr[j]..full.col_ptr[j + 1]] {
                 let (ti, tj) = (target[i], target[j]);
-                let factor = sign[i] * sign[j];
-                entries.push(if i == j {
-                    // A plane node's z keeps its own diagonal entry alone.
-                    (position(ti, ti), 1.0)
-                } else if factor == 0.0 {
-                    (0, 0.0)
-                } else if ti == tj {
-                    // The entry and its transpose both land on the diagonal.
-                    (position(ti, ti), 2.0 * factor)
-                } else {
-                    (position(ti.max(tj), ti.min(tj)), factor)
-                });
+                places.push(position(ti.max(tj), ti.min(tj)));
+                for (factor, sign) in factors.iter_mut().zip(&signs) {
+                    let product = sign[i] * sign[j];
+                    factor.push(if i == j {
+                        // A component held on the plane keeps its own diagonal entry alone.
+                        1.0
+                    } else if ti == tj {
+                        // The entry and its transpose both land on the diagonal.
+                        2.0 * product
+                    } else {
+                        product
+                    });
+                }
             }
         }
         Fold {
             target,
-            sign,
+            signs,
+            parity: 0,
             multiplicity,
             pattern: HessianPattern {
                 dim,
                 col_ptr,
                 row_idx,
             },
-            entries,
+            places,
+            factors,
             full_z: RefCell::new(vec![0.0; 3 * nf]),
             full_g: RefCell::new(vec![0.0; 3 * nf]),
             full_h: RefCell::new(vec![0.0; full.row_idx.len()]),
@@ -139,16 +164,25 @@ impl Fold {
         }
     }
 
+    /// Makes `parity` the active half.
+    pub fn set_parity(&mut self, parity: Parity) {
+        self.parity = parity as usize;
+    }
+
+    fn sign(&self) -> &[f64] {
+        &self.signs[self.parity]
+    }
+
     /// `full = P y`.
     pub fn expand(&self, y: &[f64], full: &mut [f64]) {
-        for ((f, &t), &s) in full.iter_mut().zip(&self.target).zip(&self.sign) {
+        for ((f, &t), &s) in full.iter_mut().zip(&self.target).zip(self.sign()) {
             *f = s * y[t];
         }
     }
 
     /// `y += scale Pᵀ full`.
     pub fn add_folded(&self, full: &[f64], scale: f64, y: &mut [f64]) {
-        for ((f, &t), &s) in full.iter().zip(&self.target).zip(&self.sign) {
+        for ((f, &t), &s) in full.iter().zip(&self.target).zip(self.sign()) {
             y[t] += scale * s * f;
         }
     }
@@ -165,7 +199,7 @@ impl Fold {
         for (f, &node) in free_nodes.iter().enumerate() {
             for (c, &force) in per_node[node].iter().enumerate() {
                 let k = 3 * f + c;
-                y[self.target[k]] += scale * self.sign[k] * force;
+                y[self.target[k]] += scale * self.sign()[k] * force;
             }
         }
     }
@@ -201,10 +235,9 @@ impl Fold {
         self.expand(y, &mut z);
         full(&z, &mut h);
         values.iter_mut().for_each(|v| *v = 0.0);
-        for (&(k, factor), &v) in self.entries.iter().zip(h.iter()) {
-            if factor != 0.0 {
-                values[k] += factor * v;
-            }
+        let factors = &self.factors[self.parity];
+        for ((&k, &factor), &v) in self.places.iter().zip(factors).zip(h.iter()) {
+            values[k] += factor * v;
         }
     }
 
@@ -243,16 +276,25 @@ impl TotalEnergy {
         self.fold.is_some()
     }
 
+    /// Makes the unknowns of a folded energy the half of the displacements of `parity`
+    /// (`Even` after [`TotalEnergy::set_mirror`]); the pattern is the same for both. No effect
+    /// unfolded.
+    pub fn set_parity(&mut self, parity: Parity) {
+        if let Some(f) = self.fold.as_mut() {
+            f.set_parity(parity);
+        }
+    }
+
     /// Bytes the reduction of [`TotalEnergy::set_mirror`] takes, known before it is built:
-    /// per full unknown its reduced index, sign, full displacement, gradient and at most one
-    /// reduced column start and node image (6 words); per stored Hessian entry its place and
-    /// factor, full value and at most one reduced row index (4 words).
+    /// per full unknown its reduced index, two signs, full displacement, gradient and at most
+    /// one reduced column start and node image (7 words); per stored Hessian entry its place,
+    /// two factors, full value and at most one reduced row index (5 words).
     pub fn fold_bytes(&self) -> usize {
         let word = std::mem::size_of::<f64>();
         let (unknowns, entries) = (3 * self.free_nodes.len(), self.pattern.row_idx.len());
-        word.saturating_mul(6)
+        word.saturating_mul(7)
             .saturating_mul(unknowns)
-            .saturating_add(word.saturating_mul(4).saturating_mul(entries))
+            .saturating_add(word.saturating_mul(5).saturating_mul(entries))
     }
 
     /// Sets `out[node]` (m) of every free node to its displacement in the unknowns `v`.
