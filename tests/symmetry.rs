@@ -285,6 +285,38 @@ fn an_input_that_breaks_the_mirror_is_solved_on_the_full_net() {
 }
 
 #[test]
+fn a_warm_step_across_the_plane_from_a_reduced_equilibrium_is_the_whole_nets_step() {
+    // Under Morison drag every warm step starts from the tangent prediction, taken at the
+    // (symmetric, reduced) equilibrium for a change across the plane; the step itself is then
+    // solved on the whole net, and must be the whole net's own step.
+    for flow in [
+        Vector3::new(1.0, 0.05, 0.02),
+        Vector3::new(0.9, -0.1, -0.05),
+    ] {
+        let start = yawed(5.0, 1.0);
+        let mut half = Scene::new(
+            &config(LoadModel::morison(), 0.0, start, Symmetry::Auto),
+            None,
+        )
+        .unwrap();
+        let mut whole = Scene::new(
+            &config(LoadModel::morison(), 0.0, start, Symmetry::Off),
+            None,
+        )
+        .unwrap();
+        let inputs = Inputs {
+            flow,
+            ..half.inputs()
+        };
+        half.update(inputs).unwrap();
+        whole.update(inputs).unwrap();
+        assert!(!half.last_report().mirrored);
+        let gap = largest_gap(half.positions(), whole.positions());
+        assert!(gap <= SAME_EQUILIBRIUM, "to {flow:?}: {gap:e} m apart");
+    }
+}
+
+#[test]
 fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
     let flow = yawed(15.0, 1.0);
     let mut half =

@@ -32,6 +32,11 @@ impl Scene {
                 "no equilibrium to differentiate: the scene holds an unsolved configuration".into(),
             ));
         }
+        // On the symmetric half when the equilibrium keeps the mirror (a warm step's predictor
+        // calls `tangent_to` in the mode its step chose, which this must not change).
+        let (inputs, x) = (self.state.inputs, std::mem::take(&mut self.state.positions));
+        self.choose_reduction(&inputs, &x);
+        self.state.positions = x;
         self.tangent_to(change, TANGENT_RTOL)
     }
 
@@ -49,8 +54,8 @@ impl Scene {
         result
     }
 
-    /// The tangent at the equilibrium `x` of `inputs`. On the symmetric half of a symmetric
-    /// scene a change with a flow across the plane is split: its symmetric part solved on the
+    /// The tangent at the equilibrium `x` of `inputs`, on the unknowns as the energy has them.
+    /// On the symmetric half a change with a flow across the plane is split: its symmetric part solved on the
     /// kept half, its flow.z on the reversed half (the Jacobian keeps both at a symmetric
     /// equilibrium), each with its own factorisation of this equilibrium.
     fn tangent_at(
@@ -60,7 +65,6 @@ impl Scene {
         change: &Inputs,
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
-        self.choose_reduction(inputs, x);
         if !(self.energy.is_folded() && change.flow.z != 0.0) {
             return self.tangent_of_half(x, inputs, change, rtol);
         }
