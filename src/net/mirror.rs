@@ -9,7 +9,6 @@
 
 use super::Net;
 use nalgebra::Vector3;
-use std::collections::HashMap;
 
 /// Relative distance (to the net's extent) within which a node counts as the mirror image of
 /// another: the layout's positions come from trigonometric formulas, equal to rounding.
@@ -37,22 +36,40 @@ impl Mirror {
             .fold(0.0, f64::max);
         let cell = (MATCH * extent).max(f64::MIN_POSITIVE);
         let key = |p: &Vector3<f64>| p.map(|c| (c / cell).round() as i64);
-        let mut at: HashMap<[i64; 3], usize> = HashMap::with_capacity(net.nodes.len());
-        for (i, p) in net.nodes.iter().enumerate() {
-            let k = key(p);
-            if at.insert([k.x, k.y, k.z], i).is_some() {
-                return None; // two nodes in one cell: no unique matching
-            }
+        // Nodes sorted by their cell: a mirror image is found by binary search.
+        let mut cells: Vec<([i64; 3], usize)> = net
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let k = key(p);
+                ([k.x, k.y, k.z], i)
+            })
+            .collect();
+        cells.sort_unstable();
+        if cells.windows(2).any(|w| w[0].0 == w[1].0) {
+            return None; // two nodes in one cell: no unique matching
         }
+        let lookup = |k: [i64; 3]| {
+            cells
+                .binary_search_by(|(c, _)| c.cmp(&k))
+                .ok()
+                .map(|at| cells[at].1)
+        };
         let mut image = Vec::with_capacity(net.nodes.len());
         for p in &net.nodes {
             let m = reflect(p);
             let k = key(&m);
-            // A rounding-sized difference may fall across a cell boundary: the neighbours too.
-            let found = (-1..=1)
-                .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| (dx, dy, dz))))
-                .filter_map(|(dx, dy, dz)| at.get(&[k.x + dx, k.y + dy, k.z + dz]).copied())
-                .find(|&j| (net.nodes[j] - m).norm() <= 2.0 * cell)?;
+            let close = |j: &usize| (net.nodes[*j] - m).norm() <= 2.0 * cell;
+            // Its own cell first; a rounding-sized difference may fall across a cell boundary.
+            let found = lookup([k.x, k.y, k.z]).filter(close).or_else(|| {
+                (-1..=1)
+                    .flat_map(|dx| {
+                        (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| (dx, dy, dz)))
+                    })
+                    .filter_map(|(dx, dy, dz)| lookup([k.x + dx, k.y + dy, k.z + dz]))
+                    .find(close)
+            })?;
             image.push(found);
         }
         let mirror = Mirror { image };
@@ -72,14 +89,17 @@ impl Mirror {
             return false;
         }
         let pair = |a: usize, b: usize| (a.min(b), a.max(b));
-        let mut twines: HashMap<(usize, usize), f64> = HashMap::with_capacity(net.twines.len());
-        for t in &net.twines {
-            twines.insert(pair(t.a, t.b), t.rest_length);
-        }
+        let mut twines: Vec<((usize, usize), f64)> = net
+            .twines
+            .iter()
+            .map(|t| (pair(t.a, t.b), t.rest_length))
+            .collect();
+        twines.sort_unstable_by_key(|t| t.0);
         net.twines.iter().all(|t| {
+            let mirrored = pair(self.image[t.a], self.image[t.b]);
             twines
-                .get(&pair(self.image[t.a], self.image[t.b]))
-                .is_some_and(|&l| l == t.rest_length)
+                .binary_search_by_key(&mirrored, |t| t.0)
+                .is_ok_and(|at| twines[at].1 == t.rest_length)
         })
     }
 

@@ -117,11 +117,18 @@ impl Scene {
             .check_catch(&self.geometry, target.blocked_meshes)?;
         self.geometry
             .set_opening_size(target.opening_a, target.opening_b)?;
+        self.tolerance = self.step_tolerance(&target)?;
         let last = std::mem::take(&mut self.state.positions);
-        self.choose_reduction(&target, &last);
+        // A cold start whose guess is already the equilibrium (the circle's sector guess) needs
+        // no solve, and no reduction built for it (~10 ms on the paper net).
+        let no_solve = !self.state.converged
+            && !self.energy.is_folded()
+            && self.meets_the_tolerance(&target, &last);
+        if !no_solve {
+            self.choose_reduction(&target, &last);
+        }
         self.state.positions = last;
         total.mirrored = self.energy.is_folded();
-        self.tolerance = self.step_tolerance(&target)?;
         self.iteration_budget = self.settings.max_iterations;
         total.substeps += 1;
         // The corrector takes steps along a path the predictor could extrapolate, and any

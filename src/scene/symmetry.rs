@@ -14,6 +14,7 @@
 //! symmetric equilibrium the Jacobian maps each half onto itself (`tangent.rs`).
 
 use super::{Inputs, Scene, Symmetry};
+use crate::model::largest_residual_force;
 use crate::net::{reflect, Mirror};
 use nalgebra::Vector3;
 
@@ -52,6 +53,21 @@ impl Scene {
         self.follower = None;
         self.warm = None;
         self.warm_odd = None;
+    }
+
+    /// Whether `shape` (m per node) is an equilibrium of `target` to the step's tolerance, by
+    /// the residual from absolute positions.
+    pub(super) fn meets_the_tolerance(&mut self, target: &Inputs, shape: &[Vector3<f64>]) -> bool {
+        self.loads
+            .at(&self.geometry, shape, target, &mut self.node_loads)
+            .is_ok()
+            && largest_residual_force(
+                self.geometry.net(),
+                self.energy.law(),
+                self.energy.bending(),
+                shape,
+                &self.node_loads,
+            ) <= self.tolerance
     }
 
     /// Whether the reduction fits in the memory limit beside the rest of the scene, its

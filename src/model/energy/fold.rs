@@ -96,12 +96,22 @@ impl Fold {
             }
         }
         let nr = multiplicity.len();
+        let reduced = |f: usize| target[3 * f] / 3;
+        // The full pattern's layout (`HessianPattern`): a block's first column holds its
+        // diagonal block's three rows, then three rows per higher neighbour block.
+        let neighbours = |f: usize| {
+            full.row_idx[full.col_ptr[3 * f] + 3..full.col_ptr[3 * f + 1]]
+                .iter()
+                .step_by(3)
+                .map(|&i| i / 3)
+        };
         let mut higher: Vec<Vec<usize>> = vec![Vec::new(); nr];
-        for j in 0..full.dim {
-            for &i in &full.row_idx[full.col_ptr[j]..full.col_ptr[j + 1]] {
-                let (ri, rj) = (target[i] / 3, target[j] / 3);
-                if ri != rj {
-                    higher[ri.min(rj)].push(ri.max(rj));
+        for f in 0..nf {
+            let rf = reduced(f);
+            for g in neighbours(f) {
+                let rg = reduced(g);
+                if rf != rg {
+                    higher[rf.min(rg)].push(rf.max(rg));
                 }
             }
         }
@@ -120,28 +130,66 @@ impl Fold {
                 col_ptr.push(row_idx.len());
             }
         }
-        let position = |row: usize, col: usize| {
-            let rows = &row_idx[col_ptr[col]..col_ptr[col + 1]];
-            col_ptr[col] + rows.binary_search(&row).expect("reduced pattern holds it")
+        let index_in = |list: &[usize], r: usize| {
+            list.binary_search(&r)
+                .expect("the reduced pattern holds every coupling")
         };
         let entries = full.row_idx.len();
         let mut places = Vec::with_capacity(entries);
         let mut factors = [Vec::with_capacity(entries), Vec::with_capacity(entries)];
-        for j in 0..full.dim {
-            for &i in &full.row_idx[full.col_ptr[j]..full.col_ptr[j + 1]] {
-                let (ti, tj) = (target[i], target[j]);
-                places.push(position(ti.max(tj), ti.min(tj)));
-                for (factor, sign) in factors.iter_mut().zip(&signs) {
-                    let product = sign[i] * sign[j];
-                    factor.push(if i == j {
-                        // A component held on the plane keeps its own diagonal entry alone.
-                        1.0
-                    } else if ti == tj {
-                        // The entry and its transpose both land on the diagonal.
-                        2.0 * product
-                    } else {
-                        product
-                    });
+        let mut push = |place: usize, i: usize, j: usize, same: bool| {
+            places.push(place);
+            for (factor, sign) in factors.iter_mut().zip(&signs) {
+                let product = sign[i] * sign[j];
+                factor.push(if i == j {
+                    // A component held on the plane keeps its own diagonal entry alone.
+                    1.0
+                } else if same {
+                    // The entry and its transpose both land on the diagonal.
+                    2.0 * product
+                } else {
+                    product
+                });
+            }
+        };
+        // Full entries in their stored order, each placed by the block layout of both
+        // patterns (one search per coupled block pair, not per entry).
+        let mut couplings: Vec<(usize, usize, usize)> = Vec::new();
+        for f in 0..nf {
+            let rf = reduced(f);
+            couplings.clear();
+            couplings.extend(neighbours(f).map(|g| {
+                let rg = reduced(g);
+                let at = match rg.cmp(&rf) {
+                    std::cmp::Ordering::Greater => index_in(&higher[rf], rg),
+                    std::cmp::Ordering::Less => index_in(&higher[rg], rf),
+                    std::cmp::Ordering::Equal => 0,
+                };
+                (g, rg, at)
+            }));
+            for b in 0..3 {
+                let j = 3 * f + b;
+                debug_assert_eq!(
+                    full.col_ptr[j + 1] - full.col_ptr[j],
+                    3 - b + 3 * couplings.len()
+                );
+                for a in b..3 {
+                    push(col_ptr[3 * rf + b] + (a - b), 3 * f + a, j, a == b);
+                }
+                for &(g, rg, at) in &couplings {
+                    for a in 0..3 {
+                        let place = match rg.cmp(&rf) {
+                            std::cmp::Ordering::Equal => {
+                                let (hi, lo) = (a.max(b), a.min(b));
+                                col_ptr[3 * rf + lo] + (hi - lo)
+                            }
+                            std::cmp::Ordering::Greater => {
+                                col_ptr[3 * rf + b] + (3 - b) + 3 * at + a
+                            }
+                            std::cmp::Ordering::Less => col_ptr[3 * rg + a] + (3 - a) + 3 * at + b,
+                        };
+                        push(place, 3 * g + a, j, rg == rf && a == b);
+                    }
                 }
             }
         }
