@@ -165,6 +165,13 @@ fn config(loads: LoadModel, blocked: f64, flow: Vector3<f64>, symmetry: Symmetry
     }
 }
 
+/// The same scene solved cold twice: on the symmetric half where it may (the default) and on
+/// the whole net (`Symmetry::Off`).
+fn half_and_whole(loads: LoadModel, blocked: f64, flow: Vector3<f64>) -> (Scene, Scene) {
+    let solve = |symmetry| Scene::new(&config(loads, blocked, flow, symmetry), None).unwrap();
+    (solve(Symmetry::Auto), solve(Symmetry::Off))
+}
+
 fn yawed(degrees: f64, speed: f64) -> Vector3<f64> {
     let yaw = degrees.to_radians();
     Vector3::new(speed * yaw.cos(), speed * yaw.sin(), 0.0)
@@ -179,8 +186,7 @@ fn a_symmetric_scene_solves_the_half_net_to_the_full_nets_equilibrium() {
         (LoadModel::morison(), 2.0, yawed(5.0, 1.0)),
     ];
     for (loads, blocked, flow) in cases {
-        let half = Scene::new(&config(loads, blocked, flow, Symmetry::Auto), None).unwrap();
-        let whole = Scene::new(&config(loads, blocked, flow, Symmetry::Off), None).unwrap();
+        let (half, whole) = half_and_whole(loads, blocked, flow);
         assert!(
             half.last_report().mirrored,
             "{loads:?} at {flow:?}: not reduced"
@@ -221,17 +227,8 @@ fn a_symmetric_scene_solves_the_half_net_to_the_full_nets_equilibrium() {
 fn an_input_that_breaks_the_mirror_is_solved_on_the_full_net() {
     let mut rng = SmallRng::seed_from_u64(12);
     let symmetric = yawed(10.0, 1.0);
-    let mut scene = Scene::new(
-        &config(LoadModel::paper(), 0.0, symmetric, Symmetry::Auto),
-        None,
-    )
-    .unwrap();
     // The whole net along the same inputs, never reduced.
-    let mut whole = Scene::new(
-        &config(LoadModel::paper(), 0.0, symmetric, Symmetry::Off),
-        None,
-    )
-    .unwrap();
+    let (mut scene, mut whole) = half_and_whole(LoadModel::paper(), 0.0, symmetric);
     assert!(scene.last_report().mirrored);
     for _ in 0..3 {
         // A flow across the plane, of random size and sign.
@@ -294,16 +291,7 @@ fn a_warm_step_across_the_plane_from_a_reduced_equilibrium_is_the_whole_nets_ste
         Vector3::new(0.9, -0.1, -0.05),
     ] {
         let start = yawed(5.0, 1.0);
-        let mut half = Scene::new(
-            &config(LoadModel::morison(), 0.0, start, Symmetry::Auto),
-            None,
-        )
-        .unwrap();
-        let mut whole = Scene::new(
-            &config(LoadModel::morison(), 0.0, start, Symmetry::Off),
-            None,
-        )
-        .unwrap();
+        let (mut half, mut whole) = half_and_whole(LoadModel::morison(), 0.0, start);
         let inputs = Inputs {
             flow,
             ..half.inputs()
@@ -319,10 +307,7 @@ fn a_warm_step_across_the_plane_from_a_reduced_equilibrium_is_the_whole_nets_ste
 #[test]
 fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
     let flow = yawed(15.0, 1.0);
-    let mut half =
-        Scene::new(&config(LoadModel::paper(), 0.0, flow, Symmetry::Auto), None).unwrap();
-    let mut whole =
-        Scene::new(&config(LoadModel::paper(), 0.0, flow, Symmetry::Off), None).unwrap();
+    let (mut half, mut whole) = half_and_whole(LoadModel::paper(), 0.0, flow);
     let directions = [
         Vector3::new(0.1, 0.0, 0.0),
         Vector3::new(0.0, 0.1, 0.0),

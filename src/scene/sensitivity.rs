@@ -79,12 +79,7 @@ impl Sensitivities {
 
     /// The unit change of input `j` (in the order of [`Sensitivities::INPUTS`]).
     pub fn unit(j: usize) -> Inputs {
-        let mut d = Inputs {
-            flow: Vector3::zeros(),
-            opening_a: 0.0,
-            opening_b: 0.0,
-            blocked_meshes: 0.0,
-        };
+        let mut d = Inputs::no_change();
         match j {
             0..=2 => d.flow[j] = 1.0,
             3 => d.opening_a = 1.0,

@@ -55,9 +55,9 @@ impl Scene {
     }
 
     /// The tangent at the equilibrium `x` of `inputs`, on the unknowns as the energy has them.
-    /// On the symmetric half a change with a flow across the plane is split: its symmetric part solved on the
-    /// kept half, its flow.z on the reversed half (the Jacobian keeps both at a symmetric
-    /// equilibrium), each with its own factorisation of this equilibrium.
+    /// On the symmetric half a change with a flow across the plane is split: its symmetric
+    /// part solved on the kept half, its flow.z on the reversed half (the Jacobian keeps both
+    /// apart at a symmetric equilibrium), each with its own factorisation of this equilibrium.
     fn tangent_at(
         &mut self,
         x: &[Vector3<f64>],
@@ -72,17 +72,11 @@ impl Scene {
             flow: Vector3::new(change.flow.x, change.flow.y, 0.0),
             ..*change
         };
-        let none = Inputs {
-            flow: Vector3::zeros(),
-            opening_a: 0.0,
-            opening_b: 0.0,
-            blocked_meshes: 0.0,
-        };
         let across = Inputs {
             flow: Vector3::new(0.0, 0.0, change.flow.z),
-            ..none
+            ..Inputs::no_change()
         };
-        let mut dx = if kept == none {
+        let mut dx = if kept == Inputs::no_change() {
             vec![Vector3::zeros(); x.len()]
         } else {
             self.tangent_of_half(x, inputs, &kept, rtol)?

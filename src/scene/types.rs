@@ -22,6 +22,16 @@ pub struct Inputs {
 }
 
 impl Inputs {
+    /// The zero change of inputs (a difference of inputs: every component 0).
+    pub fn no_change() -> Self {
+        Inputs {
+            flow: Vector3::zeros(),
+            opening_a: 0.0,
+            opening_b: 0.0,
+            blocked_meshes: 0.0,
+        }
+    }
+
     /// Checks for NaN, infinities and non-positive sizes.
     pub fn validate(&self) -> Result<(), SceneError> {
         if !self.flow.iter().all(|v| v.is_finite()) {
