@@ -12,12 +12,15 @@
 //! without being dereferenced).
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::boundary::{self, call, catch, Function as F};
+use super::boundary::{self, call, catch};
+use super::failure::Failure;
 use super::instance::Instance;
 use super::logger::{log_without_instance, Logger};
+use super::machine::Function as F;
 use super::ptr;
 use super::resources;
 use super::types::*;
+use super::value::{Boolean, Integer, Real};
 use super::variables::GUID;
 use std::ffi::{c_char, CStr};
 
@@ -213,7 +216,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     call(c, F::GetReal, |i| unsafe {
-        i.get_real(
+        i.get::<Real>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice_mut(value, nvr, "value[]")?,
         )
@@ -228,7 +231,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     call(c, F::GetInteger, |i| unsafe {
-        i.get_integer(
+        i.get::<Integer>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice_mut(value, nvr, "value[]")?,
         )
@@ -243,7 +246,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     call(c, F::GetBoolean, |i| unsafe {
-        i.get_boolean(
+        i.get::<Boolean>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice_mut(value, nvr, "value[]")?,
         )
@@ -273,7 +276,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const fmi2Real,
 ) -> fmi2Status {
     call(c, F::SetReal, |i| unsafe {
-        i.set_real(
+        i.set::<Real>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice(value, nvr, "value[]")?,
         )
@@ -288,7 +291,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     value: *const fmi2Integer,
 ) -> fmi2Status {
     call(c, F::SetInteger, |i| unsafe {
-        i.set_integer(
+        i.set::<Integer>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice(value, nvr, "value[]")?,
         )
@@ -303,7 +306,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     value: *const fmi2Boolean,
 ) -> fmi2Status {
     call(c, F::SetBoolean, |i| unsafe {
-        i.set_boolean(
+        i.set::<Boolean>(
             ptr::slice(vr, nvr, "vr[]")?,
             ptr::slice(value, nvr, "value[]")?,
         )
@@ -318,10 +321,12 @@ pub unsafe extern "C" fn fmi2SetString(
     value: *const fmi2String,
 ) -> fmi2Status {
     call(c, F::SetString, |i| unsafe {
-        i.set_string(
-            ptr::slice(vr, nvr, "vr[]")?,
-            ptr::slice(value, nvr, "value[]")?,
-        )
+        let vrs = ptr::slice(vr, nvr, "vr[]")?;
+        let mut strings = Vec::with_capacity(nvr);
+        for (k, &p) in ptr::slice(value, nvr, "value[]")?.iter().enumerate() {
+            strings.push(ptr::c_str(p, &format!("value[{k}]"))?);
+        }
+        i.set_strings(vrs, &strings)
     })
 }
 
@@ -429,7 +434,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> fmi2Status {
     let _ = (vr, nvr, order, value);
     call(c, F::SetRealInputDerivatives, |_| {
-        Err(boundary::Failure::error(
+        Err(Failure::error(
             "not supported: the FMU cannot interpolate inputs (canInterpolateInputs=\"false\"); \
              each step solves at the inputs set before it",
         ))
@@ -446,7 +451,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> fmi2Status {
     let _ = (vr, nvr, order, value);
     call(c, F::GetRealOutputDerivatives, |_| {
-        Err(boundary::Failure::error(
+        Err(Failure::error(
             "not supported: the FMU provides no output derivatives \
              (maxOutputDerivativeOrder=\"0\")",
         ))

@@ -16,62 +16,27 @@
 // The fmi2StatusKind constants keep their C names, also in patterns.
 #![allow(non_upper_case_globals)]
 
+mod access;
 mod derivatives;
-mod getters;
+mod outputs;
 mod parameters;
 mod profile;
-mod states;
+mod snapshots;
 
-use super::boundary::{Failure, Machine, Outcome};
+use super::failure::{Failure, Outcome};
 use super::logger::{Category, Logger};
-use super::state::{SavedScene, Snapshot, StepReport};
+use super::machine::Machine;
+use super::snapshot::{SavedScene, Snapshot, StepReport};
 use super::types::*;
+use super::value::{check_value, Value};
 use super::variables::*;
-use crate::model::{LoadModel, TwineLaw};
-use crate::net::{CodendSpec, MeshType, Opening};
 use crate::scene::{
-    CatchSettings, Inputs, Method, NetSource, Scene, SceneConfig, SceneError, SolverSettings,
+    CatchSettings, CodendSpec, Inputs, LoadModel, MeshType, Method, NetSource, Opening, Progress,
+    Scene, SceneConfig, SceneError, SolverSettings, TwineLaw,
 };
-use crate::solver::Progress;
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
-use std::ffi::{c_char, CString};
 use std::path::PathBuf;
-
-/// A value of a parameter or input.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Value {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(CString),
-    /// Outputs and calculated parameters: computed, not stored.
-    Computed,
-}
-
-impl Value {
-    fn start(v: &Variable) -> Value {
-        match v.start {
-            Some(Start::Real(x)) => Value::Real(x),
-            Some(Start::Integer(i)) => Value::Integer(i),
-            Some(Start::Boolean(b)) => Value::Boolean(b),
-            Some(Start::String(s)) => {
-                Value::String(CString::new(s).expect("XML strings have no NUL"))
-            }
-            None => Value::Computed,
-        }
-    }
-
-    fn kind(&self) -> Option<Kind> {
-        match self {
-            Value::Real(_) => Some(Kind::Real),
-            Value::Integer(_) => Some(Kind::Integer),
-            Value::Boolean(_) => Some(Kind::Boolean),
-            Value::String(_) => Some(Kind::String),
-            Value::Computed => None,
-        }
-    }
-}
 
 /// The scene and what it was built with.
 struct Built {
@@ -95,7 +60,7 @@ pub struct Instance {
     report: StepReport,
     /// FMU states handed out by fmi2GetFMUstate, by address. Owned here so that freeing the
     /// instance frees them and an unknown pointer is refused, not dereferenced.
-    states: BTreeMap<usize, Box<Snapshot>>,
+    snapshots: BTreeMap<usize, Box<Snapshot>>,
 }
 
 impl Instance {
@@ -109,7 +74,7 @@ impl Instance {
             values: VARIABLES.iter().map(Value::start).collect(),
             built: None,
             report: StepReport::default(),
-            states: BTreeMap::new(),
+            snapshots: BTreeMap::new(),
         }
     }
 
@@ -184,98 +149,6 @@ impl Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
-    // -----------------------------------------------------------------------------------
-    // Setters (the getters: instance/getters.rs). Every value reference is checked before
-    // anything is written.
-
-    /// Sets values after checking all of them: one refused value and nothing is stored.
-    fn set(&mut self, kind: Kind, vrs: &[fmi2ValueReference], values: Vec<Value>) -> Outcome {
-        let mut targets = Vec::with_capacity(vrs.len());
-        for (&vr, value) in vrs.iter().zip(values) {
-            let v = self.lookup(kind, vr)?;
-            let index = match v.role {
-                Role::Parameter(p) => {
-                    if !matches!(
-                        self.machine,
-                        Machine::Instantiated | Machine::InitializationMode
-                    ) {
-                        return Err(Failure::error(format!(
-                            "{} is a fixed parameter: it can be set only before \
-                             fmi2ExitInitializationMode",
-                            v.name
-                        )));
-                    }
-                    p.index()
-                }
-                Role::Input(i) => i.index(),
-                Role::Output(_) | Role::Calculated(_) => {
-                    return Err(Failure::error(format!(
-                        "{} is {} {}: it cannot be set",
-                        v.name,
-                        if v.causality == Causality::Output {
-                            "an"
-                        } else {
-                            "a"
-                        },
-                        v.causality.name()
-                    )));
-                }
-            };
-            check_value(v, &value).map_err(Failure::error)?;
-            targets.push((v, index, value));
-        }
-        for (v, index, value) in targets {
-            if self.values[index] != value {
-                if matches!(v.role, Role::Parameter(_)) {
-                    // Only possible before the end of initialisation: the net changes.
-                    self.built = None;
-                }
-                self.values[index] = value;
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    pub fn set_real(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> Outcome {
-        self.set(
-            Kind::Real,
-            vrs,
-            values.iter().map(|&x| Value::Real(x)).collect(),
-        )
-    }
-
-    pub fn set_integer(&mut self, vrs: &[fmi2ValueReference], values: &[fmi2Integer]) -> Outcome {
-        self.set(
-            Kind::Integer,
-            vrs,
-            values.iter().map(|&i| Value::Integer(i)).collect(),
-        )
-    }
-
-    pub fn set_boolean(&mut self, vrs: &[fmi2ValueReference], values: &[fmi2Boolean]) -> Outcome {
-        self.set(
-            Kind::Boolean,
-            vrs,
-            values.iter().map(|&b| Value::Boolean(b != 0)).collect(),
-        )
-    }
-
-    /// # Safety
-    /// Each non-NULL pointer in `values` must be a NUL-terminated string.
-    pub unsafe fn set_string(
-        &mut self,
-        vrs: &[fmi2ValueReference],
-        values: &[*const c_char],
-    ) -> Outcome {
-        let mut converted = Vec::with_capacity(values.len());
-        for (k, &p) in values.iter().enumerate() {
-            // SAFETY: forwarded from the caller.
-            let s = unsafe { super::ptr::c_str(p, &format!("value[{k}]"))? };
-            converted.push(Value::String(s.to_owned()));
-        }
-        self.set(Kind::String, vrs, converted)
-    }
-
     /// Makes the scene hold the equilibrium of the current parameters and inputs: builds it
     /// (cold) if needed, else moves it (warm).
     fn ensure_equilibrium(&mut self) -> Result<(), String> {
@@ -327,9 +200,7 @@ impl Instance {
                     _ => StepReport::default(),
                 };
                 self.report.converged = false;
-                if matches!(&e, SceneError::NotConverged(r)
-                    if r.termination == crate::solver::Termination::FactorisationFailed)
-                {
+                if matches!(&e, SceneError::NotConverged(r) if r.factorisation_failed()) {
                     self.logger.log(
                         Category::SingularLinearSystems,
                         fmi2Status::fmi2OK,
@@ -454,107 +325,9 @@ fn log_progress(logger: &Logger, p: Progress) {
     );
 }
 
-/// Whether a value may be stored in a variable: finite, within the XML bounds, and the rules
-/// of each parameter and input (matched exhaustively: a new variable needs a rule).
-pub fn check_value(v: &Variable, value: &Value) -> Result<(), String> {
-    if value.kind() != Some(v.kind) {
-        return Err(format!("a value of the wrong type for {}", v.name));
-    }
-    let number = match value {
-        Value::Real(x) => {
-            if !x.is_finite() {
-                return Err(format!("{} = {x}: it must be finite", v.name));
-            }
-            Some(*x)
-        }
-        Value::Integer(i) => Some(f64::from(*i)),
-        _ => None,
-    };
-    if let Some(x) = number {
-        if let Some(min) = v.min {
-            if x < min {
-                return Err(format!("{} = {x}: it must be >= {min}", v.name));
-            }
-        }
-        if let Some(max) = v.max {
-            if x > max {
-                return Err(format!("{} = {x}: it must be <= {max}", v.name));
-            }
-        }
-    }
-    let positive = || match number {
-        Some(x) if x > 0.0 => Ok(()),
-        _ => Err(format!(
-            "{} = {}: it must be > 0",
-            v.name,
-            number.unwrap_or(f64::NAN)
-        )),
-    };
-    match v.role {
-        Role::Parameter(p) => {
-            use Parameter as P;
-            match p {
-                P::NetMeshSide
-                | P::LoadsReferenceSpeed
-                | P::SolverTolerance
-                | P::TwineK1
-                | P::NetKnotSide => positive(),
-                P::NetFile => match value {
-                    Value::String(s) if s.to_str().is_err() => {
-                        Err(format!("{} is not UTF-8", v.name))
-                    }
-                    _ => Ok(()),
-                },
-                P::NetMeshesAround
-                | P::NetMeshesAlong
-                | P::TwineK2
-                | P::TwineK3
-                | P::OpeningShape
-                | P::LoadsModel
-                | P::LoadsDragPerKnot
-                | P::LoadsLiftPerKnot
-                | P::TwineDiameter
-                | P::WaterDensity
-                | P::LoadsFrictionCoefficient
-                | P::LoadsDragCoefficient
-                | P::SolverMethod
-                | P::SolverMaxIterations
-                | P::SolverMaxContinuationDepth
-                | P::LoadsNormalCoefficient
-                | P::LoadsTangentialCoefficient
-                | P::CatchPressureCoefficient
-                | P::SolverMaxLoadUpdates
-                | P::SolverRelativeTolerance
-                | P::NetMeshType
-                | P::TwineOpeningStiffness
-                | P::ProfileStations
-                | P::SolverMemoryLimit
-                | P::SolverMaxSeconds => Ok(()),
-            }
-        }
-        Role::Input(i) => match i {
-            Input::FlowX | Input::FlowY | Input::FlowZ => Ok(()),
-            Input::OpeningA | Input::OpeningB => positive(),
-            // Range (<= net.meshesAlong) is the scene's check: it depends on the net.
-            Input::CatchBlockedMeshes => Ok(()),
-        },
-        Role::Output(_) | Role::Calculated(_) => Err(format!("{} is computed, not set", v.name)),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn start_values_pass_their_own_checks() {
-        for v in &VARIABLES {
-            let value = Value::start(v);
-            if value.kind().is_some() {
-                check_value(v, &value).unwrap();
-            }
-        }
-    }
 
     #[test]
     fn computed_values_have_the_types_of_the_table() {

@@ -1,7 +1,7 @@
 //! Raw C arguments to safe references, with the checks the standard leaves to the FMU: NULL
 //! pointers (allowed only for empty arrays), alignment, and lengths that cannot be real.
 
-use super::boundary::Failure;
+use super::failure::Failure;
 use std::ffi::{c_char, CStr};
 
 fn check<T>(ptr: *const T, n: usize, what: &str) -> Result<(), Failure> {

@@ -39,14 +39,19 @@ pub use scene_file::DEFAULT_KNOT_SIDE;
 pub use sensitivity::{OutputChange, Sensitivities};
 pub use state::{SceneState, StateError};
 pub use types::{Inputs, Outputs, SceneError, SolveReport};
+// What the front ends (the FMU, the CLI) take from the layers below, so that `fmi` depends on
+// `scene` alone.
+pub use crate::model::{LoadModel, RowShape, TwineLaw};
+pub use crate::net::{CodendSpec, MeshType, Opening};
+pub use crate::solver::Progress;
 
 use crate::model::{
-    largest_residual_force, KnotBending, LawError, SlackStiffness, Summary, TotalEnergy, TwineLaw,
+    largest_residual_force, KnotBending, LawError, SlackStiffness, Summary, TotalEnergy,
 };
 use crate::net::{Codend, Net};
 use crate::solver::{
     ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
-    Progress, Report, SparseHessian, Termination,
+    Report, SparseHessian, Termination,
 };
 use corrector::WarmStep;
 use follower::FollowerWorkspace;

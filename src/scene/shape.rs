@@ -2,7 +2,7 @@
 //! CLI's `profile`, the FMU's `profile.*` outputs and `catch.frontOpeningAngle` report.
 
 use super::Scene;
-use crate::model::{profile, row_shape, RowShape};
+use crate::model::{profile, row_shape, station_rows, RowShape};
 
 impl Scene {
     /// The shape of the last equilibrium row by row (`model::profile`); empty for a net file.
@@ -10,6 +10,18 @@ impl Scene {
         self.geometry
             .codend()
             .map_or_else(Vec::new, |codend| profile(codend, &self.state.positions))
+    }
+
+    /// The shape of the knot row of station `station` (1-based) of `stations` spread along the
+    /// net (`model::station_rows`) at the last equilibrium; `None` for a station outside
+    /// 1..=`stations` or a net file (no knot rows).
+    pub fn station_shape(&self, stations: usize, station: usize) -> Option<RowShape> {
+        let codend = self.geometry.codend()?;
+        if station == 0 || station > stations {
+            return None;
+        }
+        let row = station_rows(codend.knot_rows(), stations)[station - 1];
+        Some(row_shape(codend, &self.state.positions, row))
     }
 
     /// Mean opening angle of the meshes of the catch front's knot row at the last equilibrium,

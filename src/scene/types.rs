@@ -120,6 +120,12 @@ pub struct SolveReport {
 }
 
 impl SolveReport {
+    /// Whether the solve ended on a Hessian that could not be factorised (singular, or not
+    /// positive definite within the largest diagonal shift).
+    pub fn factorisation_failed(&self) -> bool {
+        self.termination == Termination::FactorisationFailed
+    }
+
     /// A report of no solver work: `converged` as given, zero counts.
     pub(super) fn without_work(termination: Termination, residual: f64, converged: bool) -> Self {
         SolveReport {

@@ -1,10 +1,9 @@
 //! The `profile.*` outputs: the shape of the net at `profile.stations` knot rows spread along
-//! it (`model::station_rows`), computed from the current equilibrium's positions on each read
+//! it (`Scene::station_shape`), computed from the current equilibrium's positions on each read
 //! (a station is one knot row: cheap). Outputs of stations beyond `profile.stations`, and of a
 //! net file (no knot rows), are 0.
 
 use super::*;
-use crate::model::{row_shape, station_rows};
 
 impl Instance {
     /// The value of the profile output `output` (`profile.<quantity>[<station>]`).
@@ -19,14 +18,9 @@ impl Instance {
             .expect("profile outputs are named profile.<quantity>[<station>]");
         let stations =
             usize::try_from(self.integer(Parameter::ProfileStations.index())).unwrap_or(0);
-        let Some(codend) = built.scene.codend() else {
+        let Some(shape) = built.scene.station_shape(stations, station) else {
             return Value::Real(0.0);
         };
-        if station == 0 || station > stations {
-            return Value::Real(0.0);
-        }
-        let row = station_rows(codend.knot_rows(), stations)[station - 1];
-        let shape = row_shape(codend, built.scene.positions(), row);
         Value::Real(match quantity {
             "x" => shape.x,
             "radius" => shape.radius,

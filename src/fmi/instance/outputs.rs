@@ -1,51 +1,9 @@
-//! The getters: every value reference checked before anything is read, the outputs and
-//! calculated parameters computed from the scene's equilibrium.
+//! The outputs and calculated parameters, computed from the scene's equilibrium (the getters
+//! that read them: `access.rs`).
 
 use super::*;
 
 impl Instance {
-    pub(super) fn lookup(
-        &self,
-        kind: Kind,
-        vr: fmi2ValueReference,
-    ) -> Result<&'static Variable, Failure> {
-        let v = by_value_reference(vr)
-            .ok_or_else(|| Failure::error(format!("unknown value reference {vr}")))?;
-        if v.kind != kind {
-            return Err(Failure::error(format!(
-                "value reference {vr} is {} of type {}, not {}",
-                v.name,
-                v.kind.name(),
-                kind.name()
-            )));
-        }
-        Ok(v)
-    }
-
-    /// Checks the references of a get and prepares the equilibrium the outputs come from.
-    pub(super) fn prepare_get(
-        &mut self,
-        kind: Kind,
-        vrs: &[fmi2ValueReference],
-    ) -> Result<(), Failure> {
-        let mut computed = false;
-        for &vr in vrs {
-            let v = self.lookup(kind, vr)?;
-            computed |= matches!(v.role, Role::Output(_) | Role::Calculated(_));
-        }
-        if computed {
-            if self.machine == Machine::InitializationMode {
-                // Outputs in initialisation mode are those of the current parameters and inputs.
-                self.ensure_equilibrium().map_err(Failure::error)?;
-            } else if self.built.is_none() {
-                return Err(Failure::error(
-                    "no equilibrium to read outputs from: the initialisation failed",
-                ));
-            }
-        }
-        Ok(())
-    }
-
     /// The value of a checked variable (outputs need `prepare_get`).
     pub(super) fn read(&self, v: &Variable) -> Value {
         let index = match v.role {
@@ -128,53 +86,5 @@ impl Instance {
             Calculated::NetNodes => count(net.nodes.len()),
             Calculated::NetTwines => count(net.twines.len()),
         }
-    }
-
-    pub fn get_real(&mut self, vrs: &[fmi2ValueReference], out: &mut [f64]) -> Outcome {
-        self.prepare_get(Kind::Real, vrs)?;
-        for (&vr, slot) in vrs.iter().zip(out) {
-            if let Value::Real(x) = self.read(by_value_reference(vr).expect("checked")) {
-                *slot = x;
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    pub fn get_integer(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2Integer]) -> Outcome {
-        self.prepare_get(Kind::Integer, vrs)?;
-        for (&vr, slot) in vrs.iter().zip(out) {
-            if let Value::Integer(i) = self.read(by_value_reference(vr).expect("checked")) {
-                *slot = i;
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    pub fn get_boolean(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2Boolean]) -> Outcome {
-        self.prepare_get(Kind::Boolean, vrs)?;
-        for (&vr, slot) in vrs.iter().zip(out) {
-            if let Value::Boolean(b) = self.read(by_value_reference(vr).expect("checked")) {
-                *slot = if b { fmi2True } else { fmi2False };
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// The strings point into the instance and stay valid until the value is set again or
-    /// the instance is reset or freed.
-    pub fn get_string(&mut self, vrs: &[fmi2ValueReference], out: &mut [fmi2String]) -> Outcome {
-        self.prepare_get(Kind::String, vrs)?;
-        for (&vr, slot) in vrs.iter().zip(out) {
-            let v = by_value_reference(vr).expect("checked");
-            let index = match v.role {
-                Role::Parameter(p) => p.index(),
-                Role::Input(i) => i.index(),
-                Role::Output(_) | Role::Calculated(_) => continue,
-            };
-            if let Value::String(s) = &self.values[index] {
-                *slot = s.as_ptr();
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
     }
 }

@@ -7,7 +7,6 @@
 //! untouched. The states held count against `solver.memoryLimit` with the scene.
 
 use super::*;
-use crate::net::MeshType;
 use crate::scene::{limit_bytes, MemoryEstimate, NetSize};
 
 const MB: f64 = (1u64 << 20) as f64;
@@ -99,7 +98,7 @@ impl Instance {
         let key = *handle as usize;
         if !handle.is_null() {
             // The master hands back one of ours to be overwritten.
-            let slot = self.states.get_mut(&key).ok_or_else(|| {
+            let slot = self.snapshots.get_mut(&key).ok_or_else(|| {
                 Failure::error("*FMUstate is neither NULL nor a state of this instance")
             })?;
             **slot = snapshot;
@@ -112,7 +111,7 @@ impl Instance {
     /// Bytes of the node positions the held states and `extra` more take.
     fn states_bytes(&self, extra: &Snapshot) -> u64 {
         let nodes = |s: &Snapshot| s.scene.as_ref().map_or(0, |s| s.state.positions.len());
-        let held: usize = self.states.values().map(|s| nodes(s)).sum();
+        let held: usize = self.snapshots.values().map(|s| nodes(s)).sum();
         ((held + nodes(extra)) as u64).saturating_mul(24)
     }
 
@@ -130,7 +129,7 @@ impl Instance {
                 "not enough memory for one more FMU state: with it the instance's {} states would \
                  take {:.1} MB beside its scene's {:.1} MB, more than solver.memoryLimit = {} MB; \
                  free states with fmi2FreeFMUstate",
-                self.states.len() + 1,
+                self.snapshots.len() + 1,
                 states as f64 / MB,
                 scene as f64 / MB,
                 settings.memory_limit_mb
@@ -142,12 +141,12 @@ impl Instance {
     pub(super) fn keep(&mut self, snapshot: Snapshot) -> fmi2FMUstate {
         let boxed = Box::new(snapshot);
         let ptr = (&*boxed as *const Snapshot).cast_mut().cast();
-        self.states.insert(ptr as usize, boxed);
+        self.snapshots.insert(ptr as usize, boxed);
         ptr
     }
 
     pub(super) fn state(&self, handle: fmi2FMUstate) -> Result<&Snapshot, Failure> {
-        self.states
+        self.snapshots
             .get(&(handle as usize))
             .map(|b| &**b)
             .ok_or_else(|| {
@@ -166,7 +165,7 @@ impl Instance {
         if handle.is_null() {
             return Ok(fmi2Status::fmi2OK);
         }
-        self.states
+        self.snapshots
             .remove(&(*handle as usize))
             .ok_or_else(|| Failure::error("*FMUstate is not a state of this instance"))?;
         *handle = std::ptr::null_mut();
@@ -209,7 +208,7 @@ impl Instance {
             self.admit(&snapshot)?;
             *handle = self.keep(snapshot);
         } else {
-            let slot = self.states.get_mut(&(*handle as usize)).ok_or_else(|| {
+            let slot = self.snapshots.get_mut(&(*handle as usize)).ok_or_else(|| {
                 Failure::error("*FMUstate is neither NULL nor a state of this instance")
             })?;
             **slot = snapshot;

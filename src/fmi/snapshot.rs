@@ -20,10 +20,10 @@
 //! changed anywhere is refused), the GUID (a state of another build of the interface is
 //! refused), then every field: codes, flags and counts in range, numbers finite, the sizes
 //! consistent with each other. The instance then checks the values like setters do and the
-//! scene against its net (`instance/states.rs`, `Scene::restore`).
+//! scene against its net (`instance/snapshots.rs`, `Scene::restore`).
 
-use super::boundary::Machine;
-use super::instance::Value;
+use super::machine::Machine;
+use super::value::Value;
 use super::variables::{GUID, VARIABLES};
 use crate::scene::{SceneState, SolveReport};
 use std::ffi::CString;
