@@ -81,7 +81,13 @@ pub fn profile_section(md: &mut String, mode: &Mode) {
     });
     let outputs = time(&mut || {
         problem.answer(&guess, 0.0);
-        codend::scene::nodal_residual(&problem.net, &problem.law, &guess, &problem.loads);
+        codend::model::largest_residual_force(
+            &problem.net,
+            &problem.law,
+            None,
+            &guess,
+            &problem.loads,
+        );
     });
     let guess_rest = unsolved - net_build - energy_build - sector - outputs;
     let cold_bound = unsolved + symbolic + gradient;

@@ -348,7 +348,7 @@ impl Scene {
                 target,
                 &mut self.node_loads,
             )?;
-            total.residual = self.true_residual();
+            total.residual = self.candidate_residual_force();
         }
         Ok(report.termination.converged())
     }

@@ -51,6 +51,13 @@ const NEWTON_STEPS: usize = 60;
 
 /// The Newton–Krylov workspace of a scene whose loads follow the net (built on first use).
 pub(crate) struct FollowerWorkspace {
+    linear: FollowerLinear,
+    newton: NewtonKrylov,
+}
+
+/// The linear algebra of the Newton–Krylov iterations, which the system borrows while the
+/// solver (beside it in the workspace) runs.
+struct FollowerLinear {
     cholesky: SparseCholesky,
     /// The elastic Hessian with the slack-twine regularisation (factorised: the preconditioner).
     hessian: Vec<f64>,
@@ -59,7 +66,6 @@ pub(crate) struct FollowerWorkspace {
     exact_hessian: Vec<f64>,
     /// The pseudo-time term σ D per unknown.
     scaling: Vec<f64>,
-    newton: NewtonKrylov,
 }
 
 impl FollowerWorkspace {
@@ -71,17 +77,19 @@ impl FollowerWorkspace {
             SparseCholesky::with_blocks_within(p.dim, &p.col_ptr, &p.row_idx, 3, allowed)
                 .map_err(|e| analysis_error("the Newton–Krylov workspace of the net", e, limit))?;
         Ok(FollowerWorkspace {
-            cholesky,
-            hessian: vec![0.0; p.row_idx.len()],
-            exact_hessian: vec![0.0; p.row_idx.len()],
-            scaling: Vec::with_capacity(p.dim),
+            linear: FollowerLinear {
+                cholesky,
+                hessian: vec![0.0; p.row_idx.len()],
+                exact_hessian: vec![0.0; p.row_idx.len()],
+                scaling: Vec::with_capacity(p.dim),
+            },
             newton: NewtonKrylov::new(p.dim),
         })
     }
 
     /// Bytes of its Cholesky factor (with the fill; see `SparseCholesky::bytes`).
     pub(super) fn factor_bytes(&self) -> usize {
-        self.cholesky.bytes()
+        self.linear.cholesky.bytes()
     }
 }
 
@@ -91,7 +99,7 @@ struct Equilibrium<'a> {
     loads: &'a mut SceneLoads,
     geometry: &'a NetGeometry,
     inputs: &'a Inputs,
-    workspace: &'a mut FollowerWorkspace,
+    workspace: &'a mut FollowerLinear,
     positions: Vec<Vector3<f64>>,
     node_loads: Vec<Vector3<f64>>,
     /// Positions where the Jacobian was last formed.
@@ -226,7 +234,7 @@ impl Scene {
             self.freeze_loads_and_minimise(self.tolerance, total, progress)?;
             return Ok(());
         }
-        let mut residual = self.true_residual();
+        let mut residual = self.candidate_residual_force();
         if residual <= self.tolerance {
             // Already there (the circle's guess): the report says where, not infinity.
             total.residual = residual;
@@ -239,7 +247,7 @@ impl Scene {
                 return Ok(());
             }
             // The fixed point goes on from the frozen-load minimiser.
-            residual = self.true_residual();
+            residual = self.candidate_residual_force();
         }
         // The load-update budget is per sub-step: continuation halving gets a fresh one.
         let updates_before = total.load_updates;
@@ -269,14 +277,14 @@ impl Scene {
                     Termination::TimeLimit => return Err(SceneError::NotConverged(*total)),
                     _ => {
                         attempts += 1;
-                        residual = self.true_residual();
+                        residual = self.candidate_residual_force();
                         start = residual;
                         stalls = 0;
                     }
                 }
             }
             self.fixed_point_update(target, residual, total, progress)?;
-            let updated = self.true_residual();
+            let updated = self.candidate_residual_force();
             total.residual = updated;
             if !updated.is_finite() {
                 total.termination = Termination::NonFinite;
@@ -356,8 +364,9 @@ impl Scene {
         )
     }
 
-    /// Largest nodal force of `self.candidate` under `self.node_loads`, N.
-    pub(super) fn true_residual(&self) -> f64 {
+    /// `model::largest_residual_force` of `self.candidate` under `self.node_loads`, N: the
+    /// residual the report gives, from absolute positions.
+    pub(super) fn candidate_residual_force(&self) -> f64 {
         largest_residual_force(
             self.geometry.net(),
             self.energy.law(),
@@ -413,12 +422,13 @@ impl Scene {
             deadline: self.deadline,
             ..Default::default()
         };
+        let follower = self.follower.as_mut().expect("built above");
         let mut system = Equilibrium {
             energy: &mut self.energy,
             loads: &mut self.loads,
             geometry: &self.geometry,
             inputs: target,
-            workspace: self.follower.as_mut().expect("built above"),
+            workspace: &mut follower.linear,
             positions: Vec::with_capacity(n),
             node_loads: vec![Vector3::zeros(); n],
             linearised_at: Vec::with_capacity(n),
@@ -427,10 +437,10 @@ impl Scene {
             load_evaluations: 0,
             error: None,
         };
-        let mut newton = std::mem::replace(&mut system.workspace.newton, NewtonKrylov::new(0));
-        let report = newton.solve(&mut system, &mut self.unknowns, &params, |p| progress(p));
+        let report = follower
+            .newton
+            .solve(&mut system, &mut self.unknowns, &params, |p| progress(p));
         let (evaluations, error) = (system.load_evaluations, system.error.take());
-        self.follower.as_mut().expect("built above").newton = newton;
         if let Some(e) = error {
             return Err(e);
         }
@@ -440,7 +450,7 @@ impl Scene {
         self.candidate_loads(target)?;
         if report.termination.converged() {
             // The solver's measure is this residual, recomputed from absolute positions.
-            total.residual = self.true_residual();
+            total.residual = self.candidate_residual_force();
         }
         Ok(report.termination)
     }

@@ -580,15 +580,3 @@ impl Scene {
         Ok(out)
     }
 }
-
-/// Largest nodal residual force of absolute positions under the twine law alone, N
-/// (independent of the solver's displacement bookkeeping; `model::largest_residual_force`
-/// with the mesh-opening stiffness).
-pub fn nodal_residual(
-    net: &Net,
-    law: &TwineLaw,
-    positions: &[Vector3<f64>],
-    loads: &[Vector3<f64>],
-) -> f64 {
-    largest_residual_force(net, law, None, positions, loads)
-}
