@@ -16,6 +16,7 @@ mod geometry;
 mod initial;
 mod loads;
 mod memory_error;
+mod objective;
 mod predictor;
 mod restore;
 mod scene_file;
@@ -35,6 +36,7 @@ pub use config::{
 };
 pub use geometry::warm_start_guess;
 pub use initial::initial_guess;
+pub use objective::EnergyObjective;
 pub use scene_file::DEFAULT_KNOT_SIDE;
 pub use sensitivity::{OutputChange, Sensitivities};
 pub use state::{SceneState, StateError};
@@ -51,7 +53,7 @@ use crate::model::{
 use crate::net::{Codend, Net};
 use crate::solver::{
     ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
-    Report, SparseHessian, Termination,
+    Report, Termination,
 };
 use corrector::WarmStep;
 use follower::FollowerWorkspace;
@@ -61,40 +63,6 @@ use nalgebra::Vector3;
 use predictor::History;
 use std::path::Path;
 use std::time::Instant;
-
-/// Adapts the model's energy to the solvers' traits (public for benchmarks and tests).
-pub struct EnergyObjective<'a>(pub &'a TotalEnergy);
-
-impl Objective for EnergyObjective<'_> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn value(&mut self, x: &[f64]) -> f64 {
-        self.0.value(x)
-    }
-    fn value_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
-        self.0.value_gradient(x, grad)
-    }
-    fn residual(&self, grad: &[f64]) -> f64 {
-        self.0.nodal_force_measure(grad)
-    }
-    fn value_offset(&self) -> f64 {
-        self.0.value_offset()
-    }
-}
-
-impl SparseHessian for EnergyObjective<'_> {
-    fn hessian_pattern(&self) -> (&[usize], &[usize]) {
-        let p = self.0.pattern();
-        (&p.col_ptr, &p.row_idx)
-    }
-    fn hessian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.0.hessian_values(x, values)
-    }
-    fn set_regularisation(&mut self, scale: f64) {
-        self.0.set_slack_scale(scale)
-    }
-}
 
 /// One simulation of one net.
 pub struct Scene {
