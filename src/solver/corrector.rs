@@ -60,7 +60,10 @@ pub struct CorrectorParams {
     /// Krylov products per linear solve at most.
     pub max_products: usize,
     /// A solve that needs more products than this with a kept factorisation asks for a new one
-    /// before the next solve (the kept one has aged).
+    /// before the next solve (the kept one has aged). A fresh single-precision factor needs one
+    /// or two; 4 against 8 measured on the towing bench (same session, BENCHMARKS.md): paper
+    /// net 10 Hz 39 → 33 ms, Morison 439 → 389 ms, 50×26 Morison 41 → 35 ms; 2 was faster
+    /// still on the paper net but slower on the 50×26 net (dead loads 5.8 → 7.1 ms).
     pub stale_products: usize,
     /// Step halvings at most per iteration.
     pub max_halvings: usize,
@@ -80,7 +83,7 @@ impl Default for CorrectorParams {
             max_iterations: 100,
             max_forcing: 1e-2,
             max_products: 40,
-            stale_products: 8,
+            stale_products: 4,
             max_halvings: 4,
             initial_regularisation: 0.0,
             deadline: None,
@@ -547,19 +550,39 @@ mod tests {
     fn a_warm_start_needs_no_refactorisation() {
         let n = 30;
         let mut system = cubic(n, 0.0);
-        let mut x = vec![0.0; n];
+        // Start next to the solution (of data 0.01 % off, by scalar Newton on x³ + 2x = c), so
+        // the factorisation the first solve forms is one near its equilibrium, as a warm
+        // step's is (a factorisation formed far away, at a cold start, is rightly renewed).
+        let mut x: Vec<f64> = system
+            .c
+            .iter()
+            .map(|&c| {
+                let mut x = 0.0;
+                for _ in 0..30 {
+                    x -= (x * x * x + 2.0 * x - 0.9999 * c) / (3.0 * x * x + 2.0);
+                }
+                x
+            })
+            .collect();
         let params = CorrectorParams {
             tolerance: 1e-11,
             max_iterations: 30,
             ..Default::default()
         };
         let mut corrector = Corrector::new(n);
-        corrector.solve(&mut system, &mut x, &params, |_| {});
+        let (first, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
+        assert!(
+            first.termination.converged() && !work.stale,
+            "{first:?} {work:?}"
+        );
         let before = system.refactorisations;
-        // A small change of the data: the kept factorisation still preconditions well.
-        system.c.iter_mut().for_each(|c| *c *= 1.001);
-        let (report, _) = corrector.solve(&mut system, &mut x, &params, |_| {});
+        // A small change of the data: the kept factorisation still preconditions well (the
+        // preconditioned Jacobian within ~1e-4 of the identity: each Krylov product gains
+        // about four digits, so even the last solve, to 1e-12 absolute, stays within the
+        // products that keep a factorisation).
+        system.c.iter_mut().for_each(|c| *c *= 1.0001);
+        let (report, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
         assert!(report.termination.converged(), "{report:?}");
-        assert_eq!(system.refactorisations, before, "{report:?}");
+        assert_eq!(system.refactorisations, before, "{report:?} {work:?}");
     }
 }
