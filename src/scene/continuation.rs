@@ -348,7 +348,7 @@ impl Scene {
                 target,
                 &mut self.node_loads,
             )?;
-            total.residual = self.candidate_residual_force();
+            total.residual = self.residual_force_of(&self.candidate);
         }
         Ok(report.termination.converged())
     }

@@ -234,7 +234,7 @@ impl Scene {
             self.freeze_loads_and_minimise(self.tolerance, total, progress)?;
             return Ok(());
         }
-        let mut residual = self.candidate_residual_force();
+        let mut residual = self.residual_force_of(&self.candidate);
         if residual <= self.tolerance {
             // Already there (the circle's guess): the report says where, not infinity.
             total.residual = residual;
@@ -247,7 +247,7 @@ impl Scene {
                 return Ok(());
             }
             // The fixed point goes on from the frozen-load minimiser.
-            residual = self.candidate_residual_force();
+            residual = self.residual_force_of(&self.candidate);
         }
         // The load-update budget is per sub-step: continuation halving gets a fresh one.
         let updates_before = total.load_updates;
@@ -277,14 +277,14 @@ impl Scene {
                     Termination::TimeLimit => return Err(SceneError::NotConverged(*total)),
                     _ => {
                         attempts += 1;
-                        residual = self.candidate_residual_force();
+                        residual = self.residual_force_of(&self.candidate);
                         start = residual;
                         stalls = 0;
                     }
                 }
             }
             self.fixed_point_update(target, residual, total, progress)?;
-            let updated = self.candidate_residual_force();
+            let updated = self.residual_force_of(&self.candidate);
             total.residual = updated;
             if !updated.is_finite() {
                 total.termination = Termination::NonFinite;
@@ -364,14 +364,14 @@ impl Scene {
         )
     }
 
-    /// `model::largest_residual_force` of `self.candidate` under `self.node_loads`, N: the
-    /// residual the report gives, from absolute positions.
-    pub(super) fn candidate_residual_force(&self) -> f64 {
+    /// `model::largest_residual_force` of `positions` (m per node) under `self.node_loads`, N:
+    /// the residual the report gives, from absolute positions.
+    pub(super) fn residual_force_of(&self, positions: &[Vector3<f64>]) -> f64 {
         largest_residual_force(
             self.geometry.net(),
             self.energy.law(),
             self.energy.bending(),
-            &self.candidate,
+            positions,
             &self.node_loads,
         )
     }
@@ -450,7 +450,7 @@ impl Scene {
         self.candidate_loads(target)?;
         if report.termination.converged() {
             // The solver's measure is this residual, recomputed from absolute positions.
-            total.residual = self.candidate_residual_force();
+            total.residual = self.residual_force_of(&self.candidate);
         }
         Ok(report.termination)
     }

@@ -14,7 +14,6 @@
 //! symmetric equilibrium the Jacobian maps each half onto itself (`tangent.rs`).
 
 use super::{Inputs, Scene, Symmetry};
-use crate::model::largest_residual_force;
 use crate::net::{reflect, Mirror};
 use nalgebra::Vector3;
 
@@ -61,13 +60,7 @@ impl Scene {
         self.loads
             .at(&self.geometry, shape, target, &mut self.node_loads)
             .is_ok()
-            && largest_residual_force(
-                self.geometry.net(),
-                self.energy.law(),
-                self.energy.bending(),
-                shape,
-                &self.node_loads,
-            ) <= self.tolerance
+            && self.residual_force_of(shape) <= self.tolerance
     }
 
     /// Whether the reduction fits in the memory limit beside the rest of the scene, its

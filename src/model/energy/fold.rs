@@ -17,6 +17,7 @@ use super::{HessianPattern, TotalEnergy, FIXED};
 use crate::net::Mirror;
 use nalgebra::Vector3;
 use std::cell::RefCell;
+use std::cmp::Ordering;
 
 /// Which half of the displacements the unknowns are: those the mirror keeps (`Even`: the
 /// equilibrium of a symmetric scene and its motion under symmetric input changes) or those it
@@ -154,18 +155,19 @@ impl Fold {
         };
         // Full entries in their stored order, each placed by the block layout of both
         // patterns (one search per coupled block pair, not per entry).
-        let mut couplings: Vec<(usize, usize, usize)> = Vec::new();
+        let mut couplings: Vec<(usize, usize, Ordering, usize)> = Vec::new();
         for f in 0..nf {
             let rf = reduced(f);
             couplings.clear();
             couplings.extend(neighbours(f).map(|g| {
                 let rg = reduced(g);
-                let at = match rg.cmp(&rf) {
-                    std::cmp::Ordering::Greater => index_in(&higher[rf], rg),
-                    std::cmp::Ordering::Less => index_in(&higher[rg], rf),
-                    std::cmp::Ordering::Equal => 0,
+                let order = rg.cmp(&rf);
+                let at = match order {
+                    Ordering::Greater => index_in(&higher[rf], rg),
+                    Ordering::Less => index_in(&higher[rg], rf),
+                    Ordering::Equal => 0,
                 };
-                (g, rg, at)
+                (g, rg, order, at)
             }));
             for b in 0..3 {
                 let j = 3 * f + b;
@@ -176,19 +178,17 @@ impl Fold {
                 for a in b..3 {
                     push(col_ptr[3 * rf + b] + (a - b), 3 * f + a, j, a == b);
                 }
-                for &(g, rg, at) in &couplings {
+                for &(g, rg, order, at) in &couplings {
                     for a in 0..3 {
-                        let place = match rg.cmp(&rf) {
-                            std::cmp::Ordering::Equal => {
+                        let place = match order {
+                            Ordering::Equal => {
                                 let (hi, lo) = (a.max(b), a.min(b));
                                 col_ptr[3 * rf + lo] + (hi - lo)
                             }
-                            std::cmp::Ordering::Greater => {
-                                col_ptr[3 * rf + b] + (3 - b) + 3 * at + a
-                            }
-                            std::cmp::Ordering::Less => col_ptr[3 * rg + a] + (3 - a) + 3 * at + b,
+                            Ordering::Greater => col_ptr[3 * rf + b] + (3 - b) + 3 * at + a,
+                            Ordering::Less => col_ptr[3 * rg + a] + (3 - a) + 3 * at + b,
                         };
-                        push(place, 3 * g + a, j, rg == rf && a == b);
+                        push(place, 3 * g + a, j, order == Ordering::Equal && a == b);
                     }
                 }
             }
