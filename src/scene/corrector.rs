@@ -13,7 +13,7 @@ use super::geometry::NetGeometry;
 use super::loads::SceneLoads;
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
-use crate::solver::{Corrector, FactoredSystem, Precision, SparseCholesky};
+use crate::solver::{Corrector, FactoredSystem, Precision, ShiftSchedule, SparseCholesky};
 use nalgebra::Vector3;
 
 /// What the memory messages call this workspace.
@@ -217,34 +217,24 @@ impl FactoredSystem for Equilibrium<'_> {
         let l = &mut *self.linear;
         l.equilibrium = None;
         l.factored.copy_from_slice(&l.hessian);
-        let scale = l
-            .factor
-            .diagonal_positions()
-            .iter()
-            .map(|&k| l.factored[k].abs())
-            .fold(0.0, f64::max)
-            .max(f64::MIN_POSITIVE);
         // The shift that worked last, ten times smaller; none first when none was needed.
-        let mut relative = if l.shift > 1e-12 { l.shift * 0.1 } else { 0.0 };
-        let mut added = 0.0;
-        loop {
-            let target = relative * scale;
-            for &k in l.factor.diagonal_positions() {
-                l.factored[k] += target - added;
+        let schedule = ShiftSchedule {
+            start: if l.shift > 1e-12 { l.shift * 0.1 } else { 0.0 },
+            first: 1e-12,
+            growth: 100.0,
+            largest: MAX_SHIFT,
+            tries: usize::MAX,
+        };
+        match l
+            .factor
+            .factorise_shifted(&mut l.factored, &schedule)
+            .result
+        {
+            Ok(shift) => {
+                l.shift = shift;
+                Ok(())
             }
-            added = target;
-            if l.factor.factorise(&l.factored).is_ok() {
-                l.shift = relative;
-                return Ok(());
-            }
-            relative = if relative == 0.0 {
-                1e-12
-            } else {
-                relative * 100.0
-            };
-            if relative > MAX_SHIFT {
-                return Err("the elastic Hessian could not be factorised".into());
-            }
+            Err(_) => Err("the elastic Hessian could not be factorised".into()),
         }
     }
 

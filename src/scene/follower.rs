@@ -24,8 +24,8 @@ use super::loads::SceneLoads;
 use super::{Inputs, Scene, SceneError, SolveReport};
 use crate::model::{largest_residual_force, TotalEnergy};
 use crate::solver::{
-    past, NewtonKrylov, NewtonKrylovParams, NonlinearSystem, Progress, Report, SparseCholesky,
-    Termination,
+    past, NewtonKrylov, NewtonKrylovParams, NonlinearSystem, Progress, Report, ShiftSchedule,
+    SparseCholesky, Termination,
 };
 use nalgebra::Vector3;
 
@@ -151,32 +151,20 @@ impl NonlinearSystem for Equilibrium<'_> {
         for (&k, &d) in w.cholesky.diagonal_positions().iter().zip(&w.scaling) {
             w.hessian[k] += d;
         }
-        if w.cholesky.factorise(&w.hessian).is_ok() {
-            return Ok(());
-        }
         // Singular where twines are slack: a growing diagonal shift (a preconditioner only;
-        // the Jacobian products stay exact).
-        let largest = w
-            .cholesky
-            .diagonal_positions()
-            .iter()
-            .map(|&k| w.hessian[k].abs())
-            .fold(0.0, f64::max);
-        let mut shift = 1e-10 * largest.max(f64::MIN_POSITIVE);
-        // Shifted in place (no copy of the Hessian per try), the shift taken back on failure.
-        for _ in 0..12 {
-            for &k in w.cholesky.diagonal_positions() {
-                w.hessian[k] += shift;
-            }
-            if w.cholesky.factorise(&w.hessian).is_ok() {
-                return Ok(());
-            }
-            for &k in w.cholesky.diagonal_positions() {
-                w.hessian[k] -= shift;
-            }
-            shift *= 100.0;
-        }
-        Err("the elastic Hessian could not be factorised".into())
+        // the Jacobian products stay exact), in place.
+        let schedule = ShiftSchedule {
+            start: 0.0,
+            first: 1e-10,
+            growth: 100.0,
+            largest: f64::INFINITY,
+            tries: 13,
+        };
+        w.cholesky
+            .factorise_shifted(&mut w.hessian, &schedule)
+            .result
+            .map(|_| ())
+            .map_err(|_| "the elastic Hessian could not be factorised".into())
     }
 
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {

@@ -3,8 +3,8 @@
 //! minimisation. The baseline to measure against, not a production path: at the net's
 //! stiffness ratio it needs tens of thousands of iterations.
 
-use super::line_search::{minimise_along, LineSearchParams, Trial};
-use super::{past, Evaluations, Objective, Progress, Report, Termination};
+use super::line_search::{minimise_along, Line, LineSearchParams, Trial};
+use super::{stop_before_iteration, Evaluations, Objective, Progress, Report, Termination};
 use std::collections::VecDeque;
 use std::time::Instant;
 
@@ -105,31 +105,17 @@ impl ConjugateGradient {
         let mut step = 1.0 / grad_sq.sqrt().max(f64::MIN_POSITIVE);
         let mut changes: VecDeque<f64> = VecDeque::new();
         let mut iterations = 0;
-        let report = |termination, iterations, residual, value, counts| Report {
-            termination,
-            iterations,
-            residual,
-            value,
-            evaluations: counts,
-        };
+        let report = Report::new;
         loop {
-            if !(value.is_finite() && residual.is_finite()) {
-                return report(Termination::NonFinite, iterations, residual, value, counts);
-            }
-            if residual <= params.tolerance {
-                return report(Termination::Converged, iterations, residual, value, counts);
-            }
-            if iterations >= params.max_iterations {
-                return report(
-                    Termination::MaxIterations,
-                    iterations,
-                    residual,
-                    value,
-                    counts,
-                );
-            }
-            if past(params.deadline) {
-                return report(Termination::TimeLimit, iterations, residual, value, counts);
+            if let Some(stop) = stop_before_iteration(
+                value.is_finite() && residual.is_finite(),
+                residual,
+                params.tolerance,
+                iterations,
+                params.max_iterations,
+                params.deadline,
+            ) {
+                return report(stop, iterations, residual, value, counts);
             }
             iterations += 1;
             let mut slope = dot(&self.grad, &self.direction);
@@ -147,13 +133,16 @@ impl ConjugateGradient {
                 x: &mut self.best_x,
                 grad: &mut self.best_grad,
             };
-            let Some(accepted) = minimise_along(
-                problem,
+            let line = Line {
                 x,
                 value,
                 residual,
-                &self.direction,
+                direction: &self.direction,
                 slope,
+            };
+            let Some(accepted) = minimise_along(
+                problem,
+                &line,
                 step,
                 &mut trial,
                 &mut best,

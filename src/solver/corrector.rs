@@ -17,7 +17,7 @@
 
 use super::gmres::{Gmres, LinearOperator};
 use super::pcg::Pcg;
-use super::{Evaluations, Progress, Report, Termination};
+use super::{stop_before_iteration, Evaluations, Progress, Report, Termination};
 
 /// A square nonlinear system with its Jacobian and a kept preconditioner factorisation.
 pub trait FactoredSystem {
@@ -175,53 +175,21 @@ impl Corrector {
         let mut iterations = 0;
         let finish = |termination, iterations, residual, evaluations, work: CorrectorWork| {
             (
-                Report {
-                    termination,
-                    iterations,
-                    residual,
-                    value: f64::NAN,
-                    evaluations,
-                },
+                Report::new(termination, iterations, residual, f64::NAN, evaluations),
                 work,
             )
         };
         'newton: loop {
             work.stale = self.stale;
-            if !(measure.is_finite() && r_norm.is_finite()) {
-                return finish(
-                    Termination::NonFinite,
-                    iterations,
-                    measure,
-                    evaluations,
-                    work,
-                );
-            }
-            if measure <= params.tolerance {
-                return finish(
-                    Termination::Converged,
-                    iterations,
-                    measure,
-                    evaluations,
-                    work,
-                );
-            }
-            if iterations >= params.max_iterations {
-                return finish(
-                    Termination::MaxIterations,
-                    iterations,
-                    measure,
-                    evaluations,
-                    work,
-                );
-            }
-            if super::past(params.deadline) {
-                return finish(
-                    Termination::TimeLimit,
-                    iterations,
-                    measure,
-                    evaluations,
-                    work,
-                );
+            if let Some(stop) = stop_before_iteration(
+                measure.is_finite() && r_norm.is_finite(),
+                measure,
+                params.tolerance,
+                iterations,
+                params.max_iterations,
+                params.deadline,
+            ) {
+                return finish(stop, iterations, measure, evaluations, work);
             }
             iterations += 1;
             system.linearise(x, regularisation);

@@ -32,6 +32,16 @@ impl Default for LineSearchParams {
     }
 }
 
+/// The line a search runs along: from `x` (with its `value` and `residual`) along the
+/// descent direction `direction`, whose slope `φ'(0) = ∇f(x)·direction` is negative.
+pub(crate) struct Line<'a> {
+    pub x: &'a [f64],
+    pub value: f64,
+    pub residual: f64,
+    pub direction: &'a [f64],
+    pub slope: f64,
+}
+
 /// Scratch and result of a trial point.
 pub(crate) struct Trial<'a> {
     pub x: &'a mut [f64],
@@ -70,18 +80,20 @@ fn evaluate<P: Objective>(
 /// Backtracking search for Newton: tries `α = 1`, then shrinks by safeguarded quadratic
 /// interpolation. Accepts Armijo decrease, or an energy change within rounding with a smaller
 /// residual. Returns `None` when no trial is accepted.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn backtrack<P: Objective>(
     problem: &mut P,
-    x: &[f64],
-    value: f64,
-    residual: f64,
-    d: &[f64],
-    slope: f64,
+    line: &Line<'_>,
     trial: &mut Trial<'_>,
     params: &LineSearchParams,
     counts: &mut Evaluations,
 ) -> Option<Accepted> {
+    let &Line {
+        x,
+        value,
+        residual,
+        direction: d,
+        slope,
+    } = line;
     let noise = params.rounding * (value + problem.value_offset()).abs().max(1e-300);
     let mut alpha = 1.0;
     for _ in 0..params.max_trials {
@@ -112,23 +124,26 @@ pub(crate) fn backtrack<P: Objective>(
     None
 }
 
-/// Approximately exact minimisation along `d` (the paper's CG step): brackets the minimum,
-/// then refines by safeguarded secant steps on `φ'` until `|φ'(α)| ≤ curvature · |φ'(0)|`
-/// with sufficient decrease. Falls back to the best decreasing trial when trials run out.
-#[allow(clippy::too_many_arguments)]
+/// Approximately exact minimisation along the line (the paper's CG step), first trying the
+/// step `first_step`: brackets the minimum, then refines by safeguarded secant steps on `φ'`
+/// until `|φ'(α)| ≤ curvature · |φ'(0)|` with sufficient decrease. Falls back to the best
+/// decreasing trial (kept in `best`) when trials run out.
 pub(crate) fn minimise_along<P: Objective>(
     problem: &mut P,
-    x: &[f64],
-    value: f64,
-    residual: f64,
-    d: &[f64],
-    slope: f64,
+    line: &Line<'_>,
     first_step: f64,
     trial: &mut Trial<'_>,
     best: &mut Trial<'_>,
     params: &LineSearchParams,
     counts: &mut Evaluations,
 ) -> Option<Accepted> {
+    let &Line {
+        x,
+        value,
+        residual,
+        direction: d,
+        slope,
+    } = line;
     let noise = params.rounding * (value + problem.value_offset()).abs().max(1e-300);
     let (mut lo, mut f_lo, mut s_lo) = (0.0, value, slope);
     let mut hi: Option<(f64, f64, f64)> = None;

@@ -17,6 +17,7 @@ mod line_search;
 mod newton;
 mod newton_krylov;
 mod pcg;
+mod shifted;
 
 pub use cg::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
 pub use cholesky::{CholeskyError, Precision, SparseCholesky};
@@ -26,6 +27,7 @@ pub use line_search::LineSearchParams;
 pub use newton::{Newton, NewtonParams};
 pub use newton_krylov::{NewtonKrylov, NewtonKrylovParams, NonlinearSystem};
 pub use pcg::{KrylovReport, Pcg};
+pub use shifted::{ShiftSchedule, Shifted};
 
 use std::fmt;
 use std::time::Instant;
@@ -33,6 +35,31 @@ use std::time::Instant;
 /// Whether a solver's optional wall-clock `deadline` has passed.
 pub(crate) fn past(deadline: Option<Instant>) -> bool {
     deadline.is_some_and(|d| Instant::now() >= d)
+}
+
+/// The stopping checks every iterative solver here makes before an iteration, in this order:
+/// a non-finite value or residual (`finite` false), the tolerance met (`residual ≤
+/// tolerance`), the iteration cap (`iterations` done so far), the wall-clock `deadline`.
+/// `None`: go on iterating.
+pub(crate) fn stop_before_iteration(
+    finite: bool,
+    residual: f64,
+    tolerance: f64,
+    iterations: usize,
+    max_iterations: usize,
+    deadline: Option<Instant>,
+) -> Option<Termination> {
+    if !finite {
+        Some(Termination::NonFinite)
+    } else if residual <= tolerance {
+        Some(Termination::Converged)
+    } else if iterations >= max_iterations {
+        Some(Termination::MaxIterations)
+    } else if past(deadline) {
+        Some(Termination::TimeLimit)
+    } else {
+        None
+    }
 }
 
 /// A function to minimise: value and gradient.
@@ -131,6 +158,26 @@ pub struct Report {
     /// Final value (without offset).
     pub value: f64,
     pub evaluations: Evaluations,
+}
+
+impl Report {
+    /// The report of a run that stopped for `termination` (the value is NaN for solvers of
+    /// systems without a potential).
+    pub(crate) fn new(
+        termination: Termination,
+        iterations: usize,
+        residual: f64,
+        value: f64,
+        evaluations: Evaluations,
+    ) -> Report {
+        Report {
+            termination,
+            iterations,
+            residual,
+            value,
+            evaluations,
+        }
+    }
 }
 
 /// One iteration's progress, for a logger.

@@ -7,8 +7,9 @@
 //! again on the next iteration, so it vanishes near a regular solution.
 
 use super::cholesky::{CholeskyError, SparseCholesky};
-use super::line_search::{backtrack, minimise_along, LineSearchParams, Trial};
-use super::{past, Evaluations, Progress, Report, SparseHessian, Termination};
+use super::line_search::{backtrack, minimise_along, Line, LineSearchParams, Trial};
+use super::shifted::ShiftSchedule;
+use super::{stop_before_iteration, Evaluations, Progress, Report, SparseHessian, Termination};
 use std::time::Instant;
 
 /// Smallest regularisation scale Newton asks for: far below any stiffness that matters, above
@@ -166,31 +167,17 @@ impl Newton {
         // dominates), raised back when steps must be cut (far from the solution).
         let mut regularisation = 1.0;
         problem.set_regularisation(regularisation);
-        let report = |termination, iterations, residual, value, counts| Report {
-            termination,
-            iterations,
-            residual,
-            value,
-            evaluations: counts,
-        };
+        let report = Report::new;
         loop {
-            if !(value.is_finite() && residual.is_finite()) {
-                return report(Termination::NonFinite, iterations, residual, value, counts);
-            }
-            if residual <= params.tolerance {
-                return report(Termination::Converged, iterations, residual, value, counts);
-            }
-            if iterations >= params.max_iterations {
-                return report(
-                    Termination::MaxIterations,
-                    iterations,
-                    residual,
-                    value,
-                    counts,
-                );
-            }
-            if past(params.deadline) {
-                return report(Termination::TimeLimit, iterations, residual, value, counts);
+            if let Some(stop) = stop_before_iteration(
+                value.is_finite() && residual.is_finite(),
+                residual,
+                params.tolerance,
+                iterations,
+                params.max_iterations,
+                params.deadline,
+            ) {
+                return report(stop, iterations, residual, value, counts);
             }
             iterations += 1;
 
@@ -224,6 +211,13 @@ impl Newton {
                 x: &mut self.trial_x,
                 grad: &mut self.trial_grad,
             };
+            let line = Line {
+                x,
+                value,
+                residual,
+                direction: &self.step,
+                slope,
+            };
             let accepted = if params.minimise_along_direction {
                 let mut best = Trial {
                     x: &mut self.best_x,
@@ -231,11 +225,7 @@ impl Newton {
                 };
                 let found = minimise_along(
                     problem,
-                    x,
-                    value,
-                    residual,
-                    &self.step,
-                    slope,
+                    &line,
                     1.0,
                     &mut trial,
                     &mut best,
@@ -248,17 +238,7 @@ impl Newton {
                 }
                 found
             } else {
-                backtrack(
-                    problem,
-                    x,
-                    value,
-                    residual,
-                    &self.step,
-                    slope,
-                    &mut trial,
-                    &params.line_search,
-                    &mut counts,
-                )
+                backtrack(problem, &line, &mut trial, &params.line_search, &mut counts)
             };
             let Some(accepted) = accepted else {
                 if chord_step {
@@ -303,44 +283,24 @@ impl Newton {
         params: &NewtonParams,
         counts: &mut Evaluations,
     ) -> Result<(), CholeskyError> {
-        let scale = self
+        let remembered = self.shift * 0.1;
+        let schedule = ShiftSchedule {
+            start: if remembered < params.initial_shift {
+                0.0
+            } else {
+                remembered
+            },
+            first: params.initial_shift,
+            growth: 10.0,
+            largest: f64::INFINITY,
+            tries: 40,
+        };
+        let shifted = self
             .cholesky
-            .diagonal_positions()
-            .iter()
-            .map(|&p| self.hessian[p].abs())
-            .fold(0.0, f64::max)
-            .max(f64::MIN_POSITIVE);
-        let mut relative = self.shift * 0.1;
-        if relative < params.initial_shift {
-            relative = 0.0;
-        }
-        for _ in 0..40 {
-            let added = relative * scale;
-            if added > 0.0 {
-                for &p in self.cholesky.diagonal_positions() {
-                    self.hessian[p] += added;
-                }
-            }
-            counts.factorisations += 1;
-            match self.cholesky.factorise(&self.hessian) {
-                Ok(()) => {
-                    self.shift = relative;
-                    return Ok(());
-                }
-                Err(CholeskyError::NotPositiveDefinite) => {
-                    for &p in self.cholesky.diagonal_positions() {
-                        self.hessian[p] -= added;
-                    }
-                    relative = if relative == 0.0 {
-                        params.initial_shift
-                    } else {
-                        relative * 10.0
-                    };
-                }
-                Err(e) => return Err(e),
-            }
-        }
-        Err(CholeskyError::NotPositiveDefinite)
+            .factorise_shifted(&mut self.hessian, &schedule);
+        counts.factorisations += shifted.factorisations;
+        self.shift = shifted.result?;
+        Ok(())
     }
 }
 

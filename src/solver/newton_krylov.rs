@@ -9,7 +9,7 @@
 //! rejected and `σ` raised.
 
 use super::gmres::{Gmres, LinearOperator};
-use super::{past, Evaluations, Progress, Report, Termination};
+use super::{stop_before_iteration, Evaluations, Progress, Report, Termination};
 use std::time::Instant;
 
 /// A square nonlinear system with a Jacobian operator.
@@ -129,25 +129,19 @@ impl NewtonKrylov {
         let mut shift = params.initial_shift;
         let mut iterations = 0;
         let mut rejections = 0;
-        let finish = |termination, iterations, residual, evaluations| Report {
-            termination,
-            iterations,
-            residual,
-            value: f64::NAN,
-            evaluations,
+        let finish = |termination, iterations, residual, evaluations| {
+            Report::new(termination, iterations, residual, f64::NAN, evaluations)
         };
         loop {
-            if !measure.is_finite() {
-                return finish(Termination::NonFinite, iterations, measure, evaluations);
-            }
-            if measure <= params.tolerance {
-                return finish(Termination::Converged, iterations, measure, evaluations);
-            }
-            if iterations >= params.max_iterations {
-                return finish(Termination::MaxIterations, iterations, measure, evaluations);
-            }
-            if past(params.deadline) {
-                return finish(Termination::TimeLimit, iterations, measure, evaluations);
+            if let Some(stop) = stop_before_iteration(
+                measure.is_finite(),
+                measure,
+                params.tolerance,
+                iterations,
+                params.max_iterations,
+                params.deadline,
+            ) {
+                return finish(stop, iterations, measure, evaluations);
             }
             if system.linearise(x, shift).is_err() {
                 return finish(
