@@ -1,14 +1,15 @@
-//! A small in-process master for the C-ABI tests (`tests/fmi_abi*.rs`, `tests/fmi_states.rs`):
-//! one instance with a capturing logger, typed getters and setters by variable name, the
-//! life cycle, FMU states and their bytes.
+//! A small in-process master for the C-ABI tests (`tests/fmi_abi*.rs`, `tests/fmi_states.rs`)
+//! and the FMU-level timings of the work-precision benchmark
+//! (`benches/work_precision/fmu_timings.rs`): one instance with a capturing logger (or none),
+//! typed getters and setters by variable name, the life cycle, FMU states and their bytes.
 
-#![allow(dead_code)] // each test crate uses a different part
+#![allow(dead_code)] // each test crate and the benchmark use a different part
 
 use crate::fmi_log::{logger, Log};
 use codend::fmi::types::*;
 use codend::fmi::variables::by_name;
 use codend::fmi::*;
-use std::ffi::{c_void, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::ptr::{null, null_mut};
 
 use fmi2Status::*;
@@ -68,10 +69,34 @@ impl Fmu {
     pub fn with_resources(resources: Option<&str>) -> Fmu {
         let log = Box::<Log>::default();
         let cb = callbacks(&log);
+        Self::instantiate(c"test", resources, log, cb)
+    }
+
+    /// An instance without a logger (`logger` null), as a master that does not listen makes
+    /// it: the FMU formats no messages, and `log` stays empty. The benchmark times this one.
+    pub fn without_logger(instance_name: &CStr) -> Fmu {
+        let cb = Box::new(fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: null_mut(),
+        });
+        Self::instantiate(instance_name, None, Box::default(), cb)
+    }
+
+    /// A co-simulation instance of this FMU's GUID; the `Fmu` keeps the callback table and the
+    /// log its logger (if any) writes to.
+    fn instantiate(
+        instance_name: &CStr,
+        resources: Option<&str>,
+        log: Box<Log>,
+        cb: Box<fmi2CallbackFunctions>,
+    ) -> Fmu {
         let resources = resources.map(|r| CString::new(r).unwrap());
         let c = unsafe {
             fmi2Instantiate(
-                c"test".as_ptr(),
+                instance_name.as_ptr(),
                 fmi2CoSimulation,
                 CString::new(GUID).unwrap().as_ptr(),
                 resources.as_ref().map_or(null(), |r| r.as_ptr()),
@@ -120,14 +145,12 @@ impl Fmu {
     }
 
     pub fn exit(&self) {
-        unsafe {
-            assert_eq!(
-                fmi2ExitInitializationMode(self.c),
-                fmi2OK,
-                "{:?}",
-                self.log.entries()
-            );
-        }
+        assert_eq!(self.try_exit(), fmi2OK, "{:?}", self.log.entries());
+    }
+
+    /// `fmi2ExitInitializationMode`, its status unchecked.
+    pub fn try_exit(&self) -> fmi2Status {
+        unsafe { fmi2ExitInitializationMode(self.c) }
     }
 
     pub fn set_real(&self, pairs: &[(&str, f64)]) -> fmi2Status {
@@ -171,6 +194,12 @@ impl Fmu {
 
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {
         unsafe { fmi2DoStep(self.c, t, h, fmi2False) }
+    }
+
+    /// A step after which this master will not set an FMU state from before it
+    /// (`noSetFMUStatePriorCurrentPoint` true), as a master that never rolls back steps.
+    pub fn step_without_rollback(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { fmi2DoStep(self.c, t, h, fmi2True) }
     }
 
     /// Every output and calculated parameter except the wall-clock solve time.
