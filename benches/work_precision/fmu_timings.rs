@@ -1,122 +1,53 @@
-//! FMU-level timings, through the exported FMI functions in-process: an instance's cold
-//! initialisation, warm and unchanged `fmi2DoStep`s beside the same through the scene API, and
-//! the peak memory of a process holding one instance (measured in a child process of this
-//! benchmark, `CODEND_BENCH_MEMORY_CHILD`).
+//! FMU-level timings, through the exported FMI functions in-process (driven by the C-ABI tests'
+//! master, `tests/fmi_master`, without a logger): an instance's cold initialisation, warm and
+//! unchanged `fmi2DoStep`s beside the same through the scene API, and the peak memory of a
+//! process holding one instance (measured in a child process of this benchmark,
+//! `CODEND_BENCH_MEMORY_CHILD`).
 
 use crate::common::{duration, median, proc_status_kb};
+use crate::fmi_master::Fmu;
 use crate::{Mode, FLOW_CHANGE};
-use codend::fmi::types::*;
-use codend::fmi::variables::by_name;
-use codend::fmi::{
-    fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeInstance,
-    fmi2GetInteger, fmi2Instantiate, fmi2SetReal, fmi2SetupExperiment, GUID,
-};
+use codend::fmi::types::fmi2Status::fmi2OK;
 use codend::scene::{Inputs, Scene, SceneConfig, SolveReport};
 use nalgebra::Vector3;
-use std::ffi::CString;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-struct Fmu(fmi2Component);
-
-fn value_reference(name: &str) -> fmi2ValueReference {
-    by_name(name)
-        .unwrap_or_else(|| panic!("{name} is not an FMU variable"))
-        .value_reference
+/// Setup and initialisation; returns the time of `fmi2ExitInitializationMode`, s.
+fn init(fmu: &Fmu) -> f64 {
+    fmu.enter();
+    let t = Instant::now();
+    let status = fmu.try_exit();
+    let seconds = t.elapsed().as_secs_f64();
+    assert_eq!(status, fmi2OK, "fmi2ExitInitializationMode");
+    seconds
 }
 
-impl Fmu {
-    fn new() -> Fmu {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
-        let guid = CString::new(GUID).expect("GUID");
-        // SAFETY: valid C strings and callback table; the FMU copies the table.
-        let c = unsafe {
-            fmi2Instantiate(
-                c"bench".as_ptr(),
-                fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &callbacks,
-                fmi2False,
-                fmi2False,
-            )
-        };
-        assert!(!c.is_null(), "fmi2Instantiate failed");
-        Fmu(c)
-    }
-
-    /// Setup and initialisation; returns the time of fmi2ExitInitializationMode, s.
-    fn init(&self) -> f64 {
-        // SAFETY: a live instance from fmi2Instantiate.
-        unsafe {
-            assert_eq!(
-                fmi2SetupExperiment(self.0, fmi2False, 0.0, 0.0, fmi2False, 0.0),
-                fmi2Status::fmi2OK
-            );
-            assert_eq!(fmi2EnterInitializationMode(self.0), fmi2Status::fmi2OK);
-            let t = Instant::now();
-            let status = fmi2ExitInitializationMode(self.0);
-            let seconds = t.elapsed().as_secs_f64();
-            assert_eq!(status, fmi2Status::fmi2OK, "fmi2ExitInitializationMode");
-            seconds
-        }
-    }
-
-    fn set(&self, name: &str, value: f64) {
-        let vr = value_reference(name);
-        // SAFETY: one value reference, one value.
-        let status = unsafe { fmi2SetReal(self.0, &vr, 1, &value) };
-        assert_eq!(status, fmi2Status::fmi2OK, "set {name}");
-    }
-
-    fn integer(&self, name: &str) -> i32 {
-        let vr = value_reference(name);
-        let mut v = -1;
-        // SAFETY: one value reference, one slot.
-        let status = unsafe { fmi2GetInteger(self.0, &vr, 1, &mut v) };
-        assert_eq!(status, fmi2Status::fmi2OK, "get {name}");
-        v
-    }
-
-    /// One step; returns its time, s.
-    fn step(&self, t: f64) -> f64 {
-        let start = Instant::now();
-        // SAFETY: a live, initialised instance.
-        let status = unsafe { fmi2DoStep(self.0, t, 0.1, fmi2True) };
-        let seconds = start.elapsed().as_secs_f64();
-        assert_eq!(status, fmi2Status::fmi2OK, "fmi2DoStep at t = {t}");
-        seconds
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        // SAFETY: the instance is freed once.
-        unsafe { fmi2FreeInstance(self.0) }
-    }
+/// One step of 0.1 s; returns its time, s.
+fn step(fmu: &Fmu, t: f64) -> f64 {
+    let start = Instant::now();
+    let status = fmu.step_without_rollback(t, 0.1);
+    let seconds = start.elapsed().as_secs_f64();
+    assert_eq!(status, fmi2OK, "fmi2DoStep at t = {t}");
+    seconds
 }
 
 /// One FMU instance: initialise, warm steps alternating the flow by 5 %, unchanged steps.
 fn fmu_life(warm_steps: usize, unchanged_steps: usize) -> (f64, Vec<f64>, Vec<f64>, i32) {
-    let fmu = Fmu::new();
-    let cold = fmu.init();
+    let fmu = Fmu::without_logger(c"bench");
+    let cold = init(&fmu);
     let mut t = 0.0;
     let mut warm = Vec::new();
     for i in 0..warm_steps {
-        fmu.set("flow.x", if i % 2 == 0 { FLOW_CHANGE } else { 1.0 });
-        warm.push(fmu.step(t));
+        let speed = if i % 2 == 0 { FLOW_CHANGE } else { 1.0 };
+        assert_eq!(fmu.set_real(&[("flow.x", speed)]), fmi2OK, "set flow.x");
+        warm.push(step(&fmu, t));
         t += 0.1;
     }
-    let iterations = fmu.integer("solver.iterations");
+    let iterations = fmu.int("solver.iterations");
     let mut unchanged = Vec::new();
     for _ in 0..unchanged_steps {
-        unchanged.push(fmu.step(t));
+        unchanged.push(step(&fmu, t));
         t += 0.1;
     }
     (cold, warm, unchanged, iterations)

@@ -31,6 +31,12 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+// The in-process FMI master of the C-ABI tests, which the FMU timings drive (without a logger);
+// the master needs the tests' capturing logger module beside it, at the crate root.
+#[path = "../../tests/fmi_log/mod.rs"]
+mod fmi_log;
+#[path = "../../tests/fmi_master/mod.rs"]
+mod fmi_master;
 
 mod fmu_timings;
 mod problem;

@@ -1,12 +1,12 @@
-//! A capturing FMI logger shared by the in-process C-ABI tests (`tests/fmi_abi*.rs`,
-//! `tests/fmi_fuzz.rs`).
+//! A capturing FMI logger shared by the in-process C-ABI tests (`tests/fmi_*.rs`) and, as the
+//! master of `tests/fmi_master` needs it, the work-precision benchmark.
 //!
 //! Stable Rust cannot define a C-variadic function, so the logger is a plain six-argument
 //! function: the FMU always calls the logger with the format "%s" and one string argument,
 //! which the System V x86-64 and AAPCS64 (Linux) conventions pass exactly as a non-variadic
 //! sixth pointer argument. Each entry keeps the format, so tests can check it is "%s".
 
-#![allow(dead_code)] // each test crate uses a different part
+#![allow(dead_code)] // each test crate and the benchmark use a different part
 
 use codend::fmi::types::*;
 use std::ffi::{c_char, CStr};
