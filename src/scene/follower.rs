@@ -1,6 +1,6 @@
-//! The equilibrium of a scene: one energy minimisation under dead loads, or — when the loads
-//! follow the net (Morison drag, the catch) and the equilibrium is no energy minimum — the
-//! residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of three methods:
+//! The equilibrium of a scene whose loads follow the net (Morison drag, the catch), where it
+//! is no energy minimum: the residual `R(x) = ∇E_el(x) − f(x)` driven to zero by one of three
+//! methods (dead loads take the minimisation path of `minimisation.rs` alone):
 //!
 //! - [`FollowerMethod::Corrector`] (default): the minimiser under the loads frozen at the guess,
 //!   then the warm steps' corrector from there (`corrector.rs`: Newton on `R` with the exact
@@ -21,10 +21,11 @@ use super::budget::{analysis_error, limit_bytes};
 use super::config::FollowerMethod;
 use super::geometry::NetGeometry;
 use super::loads::SceneLoads;
+use super::minimisation::add_to;
 use super::{Inputs, Scene, SceneError, SolveReport};
-use crate::model::{largest_residual_force, TotalEnergy};
+use crate::model::TotalEnergy;
 use crate::solver::{
-    past, NewtonKrylov, NewtonKrylovParams, NonlinearSystem, Progress, Report, ShiftSchedule,
+    past, NewtonKrylov, NewtonKrylovParams, NonlinearSystem, Progress, ShiftSchedule,
     SparseCholesky, Termination,
 };
 use nalgebra::Vector3;
@@ -209,19 +210,15 @@ impl NonlinearSystem for Equilibrium<'_> {
 }
 
 impl Scene {
-    /// The equilibrium at `target` from the guess in `self.candidate` (positions, m). On
-    /// success `self.candidate` holds the equilibrium.
-    pub(super) fn settle(
+    /// The equilibrium at `target` under loads that follow the net from the guess in
+    /// `self.candidate` (positions, m), its loads in `self.node_loads`, by the method of the
+    /// settings (see the module). On success `self.candidate` holds the equilibrium.
+    pub(super) fn settle_following(
         &mut self,
         target: &Inputs,
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<(), SceneError> {
-        self.candidate_loads(target)?;
-        if !self.loads.follow_the_net(target) {
-            self.freeze_loads_and_minimise(self.tolerance, total, progress)?;
-            return Ok(());
-        }
         let mut residual = self.residual_force_of(&self.candidate);
         if residual <= self.tolerance {
             // Already there (the circle's guess): the report says where, not infinity.
@@ -342,49 +339,6 @@ impl Scene {
         Ok(())
     }
 
-    /// Sets `self.node_loads` to the loads of `target` on `self.candidate`.
-    fn candidate_loads(&mut self, target: &Inputs) -> Result<(), SceneError> {
-        self.loads.at(
-            &self.geometry,
-            &self.candidate,
-            target,
-            &mut self.node_loads,
-        )
-    }
-
-    /// `model::largest_residual_force` of `positions` (m per node) under `self.node_loads`, N:
-    /// the residual the report gives, from absolute positions.
-    pub(super) fn residual_force_of(&self, positions: &[Vector3<f64>]) -> f64 {
-        largest_residual_force(
-            self.geometry.net(),
-            self.energy.law(),
-            self.energy.bending(),
-            positions,
-            &self.node_loads,
-        )
-    }
-
-    /// Minimises the energy with the loads frozen at `self.node_loads` from `self.candidate`
-    /// to `tolerance` (N); `self.candidate` becomes the minimiser.
-    fn freeze_loads_and_minimise(
-        &mut self,
-        tolerance: f64,
-        total: &mut SolveReport,
-        progress: &mut dyn FnMut(Progress),
-    ) -> Result<(), SceneError> {
-        self.energy.set_reference(&self.candidate);
-        self.energy.set_loads(&self.node_loads);
-        self.unknowns.clear();
-        self.unknowns.resize(self.energy.dim(), 0.0);
-        let report = self.minimise(tolerance, progress)?;
-        add_to(total, &report);
-        if !report.termination.converged() {
-            return Err(SceneError::NotConverged(*total));
-        }
-        self.energy.positions(&self.unknowns, &mut self.candidate);
-        Ok(())
-    }
-
     /// Newton–Krylov on the true residual from `self.candidate`; `self.candidate` becomes the
     /// last accepted point. Returns how it stopped; `self.node_loads` are the loads there.
     fn newton_krylov(
@@ -442,13 +396,4 @@ impl Scene {
         }
         Ok(report.termination)
     }
-}
-
-/// Adds a solver report's counts to the step's report.
-fn add_to(total: &mut SolveReport, report: &Report) {
-    total.iterations += report.iterations;
-    total.residual = report.residual;
-    total.termination = report.termination;
-    total.factorisations += report.evaluations.factorisations;
-    total.gradients += report.evaluations.gradients;
 }

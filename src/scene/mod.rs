@@ -16,6 +16,7 @@ mod geometry;
 mod initial;
 mod loads;
 mod memory_error;
+mod minimisation;
 mod objective;
 mod predictor;
 mod restore;
@@ -51,10 +52,7 @@ use crate::model::{
     largest_residual_force, KnotBending, LawError, SlackStiffness, Summary, TotalEnergy,
 };
 use crate::net::{Codend, Net};
-use crate::solver::{
-    ConjugateGradient, ConjugateGradientParams, Evaluations, Newton, NewtonParams, Objective,
-    Report, Termination,
-};
+use crate::solver::{ConjugateGradient, Newton, Termination};
 use corrector::WarmStep;
 use follower::FollowerWorkspace;
 use geometry::NetGeometry;
@@ -415,77 +413,6 @@ impl Scene {
             self.return_to(saved)?;
         }
         result
-    }
-
-    /// Minimises the energy set up in `self.energy` from `self.unknowns` to `tolerance` (N).
-    fn minimise(
-        &mut self,
-        tolerance: f64,
-        progress: &mut dyn FnMut(Progress),
-    ) -> Result<Report, SceneError> {
-        let s = SolverSettings {
-            tolerance,
-            ..self.settings
-        };
-        let mut objective = EnergyObjective(&self.energy);
-        Ok(match s.method {
-            Method::Newton => {
-                if self.newton.is_none() {
-                    // The symbolic analysis (~20 ms on the paper net) is wasted on a start that
-                    // already meets the tolerance (the circle's sector guess): check first.
-                    let mut grad = vec![0.0; objective.dim()];
-                    let value = objective.value_gradient(&self.unknowns, &mut grad);
-                    let residual = objective.residual(&grad);
-                    let converged = value.is_finite() && residual <= s.tolerance;
-                    // Out of time: no analysis either; the solve reports it (0 iterations).
-                    if converged || crate::solver::past(self.deadline) {
-                        return Ok(Report {
-                            termination: if converged {
-                                Termination::Converged
-                            } else {
-                                Termination::TimeLimit
-                            },
-                            iterations: 0,
-                            residual,
-                            value,
-                            evaluations: Evaluations {
-                                values: 1,
-                                gradients: 1,
-                                ..Default::default()
-                            },
-                        });
-                    }
-                    let limit = budget::limit_bytes(s.memory_limit_mb);
-                    let allowed = self.memory.newton_allowance(limit, self.workspaces());
-                    let what = "the Newton workspace of the net";
-                    self.memory.room_for_factor(what, allowed, limit)?;
-                    self.newton = Some(
-                        Newton::within(&objective, allowed)
-                            .map_err(|e| budget::analysis_error(what, e, limit))?,
-                    );
-                }
-                let params = NewtonParams {
-                    tolerance: s.tolerance,
-                    max_iterations: self.iteration_budget,
-                    deadline: self.deadline,
-                    ..Default::default()
-                };
-                let newton = self.newton.as_mut().expect("built above");
-                newton.minimise(&mut objective, &mut self.unknowns, &params, progress)
-            }
-            Method::Cg => {
-                let cg = self
-                    .cg
-                    .get_or_insert_with(|| ConjugateGradient::new(objective.dim()));
-                let params = ConjugateGradientParams {
-                    tolerance: s.tolerance,
-                    max_iterations: s.max_iterations,
-                    deadline: self.deadline,
-                    ..Default::default()
-                };
-                cg.minimise(&mut objective, &mut self.unknowns, &params, progress)
-            }
-        })
     }
 
     /// Outputs of `positions` at `inputs` (recomputes the loads for the summary).
