@@ -13,15 +13,135 @@ pub struct Variable {
     pub name: String,
     pub ident: String,
     pub value_reference: u32,
-    pub kind: &'static str,
-    pub causality: &'static str,
-    pub variability: &'static str,
-    pub initial: Option<&'static str>,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
     pub start: Option<String>,
     pub unit: Option<String>,
     pub min: Option<f64>,
     pub max: Option<f64>,
     pub description: String,
+}
+
+// The four enums below mirror those of `src/fmi/variables.rs` that the generated code names:
+// each `variant` is the exact variant name written into `variables.rs`.
+
+/// The FMI 2.0 base type: which of Real, Integer, Boolean, String the variable carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Kind {
+    /// The variant of the generated code's `Kind` (also the XML element's name).
+    pub const fn variant(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+}
+
+/// The causalities the FMU handles (FMI 2.0 also has `local` and `independent`; they fail).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+}
+
+impl Causality {
+    /// The causality with this XML spelling, if the FMU handles it.
+    pub fn from_xml(xml: &str) -> Option<Causality> {
+        match xml {
+            "parameter" => Some(Causality::Parameter),
+            "calculatedParameter" => Some(Causality::CalculatedParameter),
+            "input" => Some(Causality::Input),
+            "output" => Some(Causality::Output),
+            _ => None,
+        }
+    }
+
+    /// The variant of the generated code's `Causality`.
+    pub const fn variant(self) -> &'static str {
+        match self {
+            Causality::Parameter => "Parameter",
+            Causality::CalculatedParameter => "CalculatedParameter",
+            Causality::Input => "Input",
+            Causality::Output => "Output",
+        }
+    }
+}
+
+/// The FMI 2.0 variabilities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    /// The variability with this XML spelling, if it is FMI 2.0.
+    pub fn from_xml(xml: &str) -> Option<Variability> {
+        match xml {
+            "constant" => Some(Variability::Constant),
+            "fixed" => Some(Variability::Fixed),
+            "tunable" => Some(Variability::Tunable),
+            "discrete" => Some(Variability::Discrete),
+            "continuous" => Some(Variability::Continuous),
+            _ => None,
+        }
+    }
+
+    /// The variant of the generated code's `Variability`.
+    pub const fn variant(self) -> &'static str {
+        match self {
+            Variability::Constant => "Constant",
+            Variability::Fixed => "Fixed",
+            Variability::Tunable => "Tunable",
+            Variability::Discrete => "Discrete",
+            Variability::Continuous => "Continuous",
+        }
+    }
+}
+
+/// The FMI 2.0 values of the `initial` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Initial {
+    /// The initial with this XML spelling, if it is FMI 2.0.
+    pub fn from_xml(xml: &str) -> Option<Initial> {
+        match xml {
+            "exact" => Some(Initial::Exact),
+            "approx" => Some(Initial::Approx),
+            "calculated" => Some(Initial::Calculated),
+            _ => None,
+        }
+    }
+
+    /// The variant of the generated code's `Initial`.
+    pub const fn variant(self) -> &'static str {
+        match self {
+            Initial::Exact => "Exact",
+            Initial::Approx => "Approx",
+            Initial::Calculated => "Calculated",
+        }
+    }
 }
 
 /// Checks the description against the FMI 2.0 rules the FMU relies on and converts the
@@ -84,11 +204,11 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
                 "its Rust name {ident} collides with another variable's"
             ));
         }
-        let typed: Vec<(&'static str, &TypeAttributes)> = [
-            ("Real", &sv.real),
-            ("Integer", &sv.integer),
-            ("Boolean", &sv.boolean),
-            ("String", &sv.string),
+        let typed: Vec<(Kind, &TypeAttributes)> = [
+            (Kind::Real, &sv.real),
+            (Kind::Integer, &sv.integer),
+            (Kind::Boolean, &sv.boolean),
+            (Kind::String, &sv.string),
         ]
         .into_iter()
         .filter_map(|(k, a)| a.as_ref().map(|a| (k, a)))
@@ -96,55 +216,48 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
         let [(kind, attributes)] = typed[..] else {
             bad("needs exactly one of Real, Integer, Boolean, String");
         };
-        let causality = match sv.causality.as_deref().unwrap_or("local") {
-            "parameter" => "Parameter",
-            "calculatedParameter" => "CalculatedParameter",
-            "input" => "Input",
-            "output" => "Output",
-            other => bad(&format!("causality {other:?} is not handled by the FMU")),
-        };
-        let variability = match sv.variability.as_deref().unwrap_or("continuous") {
-            "constant" => "Constant",
-            "fixed" => "Fixed",
-            "tunable" => "Tunable",
-            "discrete" => "Discrete",
-            "continuous" => "Continuous",
-            other => bad(&format!("variability {other:?} is not FMI 2.0")),
-        };
-        if variability == "Continuous" && kind != "Real" {
+        let causality = sv.causality.as_deref().unwrap_or("local");
+        let causality = Causality::from_xml(causality).unwrap_or_else(|| {
+            bad(&format!(
+                "causality {causality:?} is not handled by the FMU"
+            ))
+        });
+        let variability = sv.variability.as_deref().unwrap_or("continuous");
+        let variability = Variability::from_xml(variability)
+            .unwrap_or_else(|| bad(&format!("variability {variability:?} is not FMI 2.0")));
+        if variability == Variability::Continuous && kind != Kind::Real {
             bad("only Real variables may be continuous");
         }
-        let initial = match sv.initial.as_deref() {
-            None => None,
-            Some("exact") => Some("Exact"),
-            Some("approx") => Some("Approx"),
-            Some("calculated") => Some("Calculated"),
-            Some(other) => bad(&format!("initial {other:?} is not FMI 2.0")),
-        };
+        let initial = sv.initial.as_deref().map(|initial| {
+            Initial::from_xml(initial)
+                .unwrap_or_else(|| bad(&format!("initial {initial:?} is not FMI 2.0")))
+        });
         match causality {
-            "Parameter" => {
-                if variability != "Fixed" || initial != Some("Exact") || attributes.start.is_none()
+            Causality::Parameter => {
+                if variability != Variability::Fixed
+                    || initial != Some(Initial::Exact)
+                    || attributes.start.is_none()
                 {
                     bad("parameters are fixed, initial=\"exact\", with a start value");
                 }
             }
-            "Input" => {
+            Causality::Input => {
                 if initial.is_some() || attributes.start.is_none() {
                     bad("inputs carry a start value and no initial attribute");
                 }
             }
-            "Output" | "CalculatedParameter" => {
-                if initial != Some("Calculated") || attributes.start.is_some() {
+            Causality::Output | Causality::CalculatedParameter => {
+                if initial != Some(Initial::Calculated) || attributes.start.is_some() {
                     bad("outputs and calculated parameters are initial=\"calculated\" without start");
                 }
-                if causality == "CalculatedParameter" && variability != "Fixed" {
+                if causality == Causality::CalculatedParameter && variability != Variability::Fixed
+                {
                     bad("calculated parameters are fixed");
                 }
             }
-            _ => unreachable!(),
         }
         if let Some(unit) = &attributes.unit {
-            if kind != "Real" {
+            if kind != Kind::Real {
                 bad("only Real variables have units");
             }
             if !units.contains(unit.as_str()) {
@@ -164,7 +277,7 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
         let min = number("min", &attributes.min);
         let max = number("max", &attributes.max);
         let start = attributes.start.as_ref().map(|s| match kind {
-            "Real" => {
+            Kind::Real => {
                 let v: f64 = s
                     .trim()
                     .parse()
@@ -174,19 +287,19 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
                 }
                 format!("Start::Real({v:?})")
             }
-            "Integer" => {
+            Kind::Integer => {
                 let v: i32 = s
                     .trim()
                     .parse()
                     .unwrap_or_else(|_| bad(&format!("start {s:?} is not an Integer")));
                 format!("Start::Integer({v})")
             }
-            "Boolean" => match s.trim() {
+            Kind::Boolean => match s.trim() {
                 "true" | "1" => "Start::Boolean(true)".to_string(),
                 "false" | "0" => "Start::Boolean(false)".to_string(),
                 _ => bad(&format!("start {s:?} is not a Boolean")),
             },
-            _ => format!("Start::String({s:?})"),
+            Kind::String => format!("Start::String({s:?})"),
         });
         if let (Some(Ok(v)), Some(lo)) = (
             attributes.start.as_ref().map(|s| s.trim().parse::<f64>()),
@@ -230,7 +343,7 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
     let expected_outputs: Vec<usize> = variables
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.causality == "Output")
+        .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(i, _)| i + 1)
         .collect();
     if listed_outputs != expected_outputs {
@@ -243,7 +356,7 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
     let inputs: BTreeSet<usize> = variables
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.causality == "Input")
+        .filter(|(_, v)| v.causality == Causality::Input)
         .map(|(i, _)| i + 1)
         .collect();
     for u in md.model_structure.outputs.iter().flat_map(|u| &u.unknowns) {
@@ -266,8 +379,9 @@ pub fn check(md: &ModelDescription, text: &str) -> Vec<Variable> {
         .iter()
         .enumerate()
         .filter(|(_, v)| {
-            (v.causality == "Output" && matches!(v.initial, Some("Calculated") | Some("Approx")))
-                || v.causality == "CalculatedParameter"
+            (v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Calculated | Initial::Approx)))
+                || v.causality == Causality::CalculatedParameter
         })
         .map(|(i, _)| i + 1)
         .collect();

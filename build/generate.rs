@@ -3,12 +3,13 @@
 //! Output, Calculated) with its members, positions and rows; the variable table in XML order;
 //! and the value-reference lookup.
 
-use crate::check::Variable;
+use crate::check::{Causality, Variable};
 use crate::description::ModelDescription;
 use crate::SOURCE;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
+/// The text of `variables.rs` for these checked variables (in XML order) and this GUID.
 pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> String {
     let mut s = String::new();
     let w = &mut s;
@@ -50,27 +51,27 @@ pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> St
 
     let roles = [
         (
-            "Parameter",
+            Causality::Parameter,
             "Parameter",
             "A parameter (fixed, set before initialisation).",
         ),
         (
-            "Input",
+            Causality::Input,
             "Input",
             "An input (continuous, set before each step).",
         ),
         (
-            "Output",
+            Causality::Output,
             "Output",
             "An output (calculated from the equilibrium).",
         ),
         (
-            "CalculatedParameter",
+            Causality::CalculatedParameter,
             "Calculated",
             "A calculated parameter (fixed once the net is built).",
         ),
     ];
-    let mut role_of: HashMap<&str, &str> = HashMap::new();
+    let mut role_of: HashMap<Causality, &str> = HashMap::new();
     for (causality, enum_name, doc) in roles {
         role_of.insert(causality, enum_name);
         let members: Vec<(usize, &Variable)> = variables
@@ -131,13 +132,23 @@ pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> St
         writeln!(w, "    Variable {{").unwrap();
         writeln!(w, "        name: {:?},", v.name).unwrap();
         writeln!(w, "        value_reference: {},", v.value_reference).unwrap();
-        writeln!(w, "        kind: Kind::{},", v.kind).unwrap();
-        writeln!(w, "        causality: Causality::{},", v.causality).unwrap();
-        writeln!(w, "        variability: Variability::{},", v.variability).unwrap();
+        writeln!(w, "        kind: Kind::{},", v.kind.variant()).unwrap();
+        writeln!(
+            w,
+            "        causality: Causality::{},",
+            v.causality.variant()
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "        variability: Variability::{},",
+            v.variability.variant()
+        )
+        .unwrap();
         writeln!(
             w,
             "        initial: {},",
-            option(v.initial.map(|i| format!("Initial::{i}")))
+            option(v.initial.map(|i| format!("Initial::{}", i.variant())))
         )
         .unwrap();
         writeln!(w, "        start: {},", option(v.start.clone())).unwrap();
@@ -160,7 +171,7 @@ pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> St
         )
         .unwrap();
         writeln!(w, "        description: {:?},", v.description).unwrap();
-        let role = role_of[v.causality];
+        let role = role_of[&v.causality];
         writeln!(w, "        role: Role::{role}({role}::{}),", v.ident).unwrap();
         writeln!(w, "    }},").unwrap();
     }
