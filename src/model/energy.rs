@@ -71,6 +71,25 @@ pub struct HessianPattern {
     pub row_idx: Vec<usize>,
 }
 
+impl HessianPattern {
+    /// `out += H v` for the symmetric matrix `H` whose lower triangle has `values` in this
+    /// pattern's order (each off-diagonal entry used for both of its places).
+    pub fn add_symmetric_product(&self, values: &[f64], v: &[f64], out: &mut [f64]) {
+        for j in 0..self.dim {
+            let vj = v[j];
+            let mut sum = 0.0;
+            for k in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[k];
+                out[i] += values[k] * vj;
+                if i != j {
+                    sum += values[k] * v[i];
+                }
+            }
+            out[j] += sum;
+        }
+    }
+}
+
 /// Where a twine's 3×3 blocks go in the Hessian values.
 #[derive(Clone, Copy, Debug)]
 struct TwineSlot {

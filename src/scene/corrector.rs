@@ -10,7 +10,7 @@
 
 use super::budget::{analysis_error, limit_bytes};
 use super::geometry::NetGeometry;
-use super::loads::SceneLoads;
+use super::loads::{LoadJacobian, SceneLoads};
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
 use crate::solver::{Corrector, FactoredSystem, Precision, ShiftSchedule, SparseCholesky};
@@ -90,10 +90,8 @@ pub(crate) struct Equilibrium<'a> {
     pub follows: bool,
     pub positions: Vec<Vector3<f64>>,
     pub node_loads: Vec<Vector3<f64>>,
-    /// Positions of the linearisation point.
-    pub linearised_at: Vec<Vector3<f64>>,
-    pub direction: Vec<Vector3<f64>>,
-    pub load_change: Vec<Vector3<f64>>,
+    /// The load Jacobian at the linearisation point.
+    pub load_jacobian: LoadJacobian,
     pub load_evaluations: usize,
     pub error: Option<SceneError>,
 }
@@ -117,9 +115,7 @@ impl<'a> Equilibrium<'a> {
             follows,
             positions: Vec::with_capacity(n),
             node_loads: vec![Vector3::zeros(); n],
-            linearised_at: Vec::with_capacity(n),
-            direction: vec![Vector3::zeros(); n],
-            load_change: vec![Vector3::zeros(); n],
+            load_jacobian: LoadJacobian::new(n),
             load_evaluations: 0,
             error: None,
         }
@@ -167,46 +163,28 @@ impl FactoredSystem for Equilibrium<'_> {
         self.energy.hessian_values(z, &mut self.linear.hessian);
         self.energy.set_slack_scale(scale);
         if self.follows {
-            self.energy.positions(z, &mut self.linearised_at);
+            self.load_jacobian.linearise(self.energy, z);
         }
     }
 
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
-        let pattern = self.energy.pattern();
-        let h = &self.linear.hessian;
         out.iter_mut().for_each(|o| *o = 0.0);
-        for j in 0..pattern.dim {
-            let vj = v[j];
-            let mut sum = 0.0;
-            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let i = pattern.row_idx[k];
-                out[i] += h[k] * vj;
-                if i != j {
-                    sum += h[k] * v[i];
-                }
-            }
-            out[j] += sum;
-        }
+        self.energy
+            .pattern()
+            .add_symmetric_product(&self.linear.hessian, v, out);
         if !self.follows {
             return;
         }
-        self.direction
-            .iter_mut()
-            .for_each(|d| *d = Vector3::zeros());
-        self.load_change
-            .iter_mut()
-            .for_each(|d| *d = Vector3::zeros());
-        self.energy.scatter(v, &mut self.direction);
-        if let Err(e) = self.loads.add_jacobian_product(
+        if let Err(e) = self.load_jacobian.subtract_product(
+            self.energy,
+            self.loads,
             self.geometry,
-            &self.linearised_at,
             self.inputs,
-            &self.direction,
-            &mut self.load_change,
+            v,
+            out,
         ) {
             self.error = Some(e);
         }
-        self.energy.gather(&self.load_change, -1.0, out);
     }
 
     fn factorised(&self) -> bool {

@@ -20,7 +20,7 @@
 use super::budget::{analysis_error, limit_bytes};
 use super::config::FollowerMethod;
 use super::geometry::NetGeometry;
-use super::loads::SceneLoads;
+use super::loads::{LoadJacobian, SceneLoads};
 use super::minimisation::add_to;
 use super::{Inputs, Scene, SceneError, SolveReport};
 use crate::model::TotalEnergy;
@@ -103,10 +103,8 @@ struct Equilibrium<'a> {
     workspace: &'a mut FollowerLinear,
     positions: Vec<Vector3<f64>>,
     node_loads: Vec<Vector3<f64>>,
-    /// Positions where the Jacobian was last formed.
-    linearised_at: Vec<Vector3<f64>>,
-    direction: Vec<Vector3<f64>>,
-    load_change: Vec<Vector3<f64>>,
+    /// The load Jacobian where the Jacobian was last formed.
+    load_jacobian: LoadJacobian,
     load_evaluations: usize,
     error: Option<SceneError>,
 }
@@ -144,7 +142,7 @@ impl NonlinearSystem for Equilibrium<'_> {
         self.energy.hessian_values(z, &mut w.exact_hessian);
         self.energy.set_slack_scale(scale);
         self.energy.hessian_values(z, &mut w.hessian);
-        self.energy.positions(z, &mut self.linearised_at);
+        self.load_jacobian.linearise(self.energy, z);
         // Pseudo-time term σ D with D = I: σ in N/m, against the net's softest (sideways,
         // ~T/L) stiffness; the diagonal would be the axial k1/l0, far too stiff a scale.
         w.scaling.clear();
@@ -169,39 +167,24 @@ impl NonlinearSystem for Equilibrium<'_> {
     }
 
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
-        // Elastic part: the symmetric Hessian from its lower triangle; the pseudo-time term.
-        let pattern = self.energy.pattern();
-        let h = &self.workspace.exact_hessian;
+        // Elastic part: the pseudo-time term and the symmetric Hessian from its lower triangle.
         for ((o, d), vi) in out.iter_mut().zip(&self.workspace.scaling).zip(v) {
             *o = d * vi;
         }
-        for j in 0..pattern.dim {
-            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-                let i = pattern.row_idx[k];
-                out[i] += h[k] * v[j];
-                if i != j {
-                    out[j] += h[k] * v[i];
-                }
-            }
-        }
+        self.energy
+            .pattern()
+            .add_symmetric_product(&self.workspace.exact_hessian, v, out);
         // Minus the loads' derivative.
-        self.direction
-            .iter_mut()
-            .for_each(|d| *d = Vector3::zeros());
-        self.load_change
-            .iter_mut()
-            .for_each(|d| *d = Vector3::zeros());
-        self.energy.scatter(v, &mut self.direction);
-        if let Err(e) = self.loads.add_jacobian_product(
+        if let Err(e) = self.load_jacobian.subtract_product(
+            self.energy,
+            self.loads,
             self.geometry,
-            &self.linearised_at,
             self.inputs,
-            &self.direction,
-            &mut self.load_change,
+            v,
+            out,
         ) {
             self.error = Some(e);
         }
-        self.energy.gather(&self.load_change, -1.0, out);
     }
 
     fn precondition(&mut self, v: &mut [f64]) {
@@ -373,9 +356,7 @@ impl Scene {
             workspace: &mut follower.linear,
             positions: Vec::with_capacity(n),
             node_loads: vec![Vector3::zeros(); n],
-            linearised_at: Vec::with_capacity(n),
-            direction: vec![Vector3::zeros(); n],
-            load_change: vec![Vector3::zeros(); n],
+            load_jacobian: LoadJacobian::new(n),
             load_evaluations: 0,
             error: None,
         };

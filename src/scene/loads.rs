@@ -4,8 +4,61 @@
 use super::config::CatchSettings;
 use super::geometry::NetGeometry;
 use super::{Inputs, SceneError};
-use crate::model::{CatchRegion, LoadModel};
+use crate::model::{CatchRegion, LoadModel, TotalEnergy};
 use nalgebra::Vector3;
+
+/// The Jacobian `∂f/∂x` of the loads that follow the net at a linearisation point, applied on
+/// an energy's unknowns (`Pᵀ (∂f/∂x) P v`, `P` the map from unknowns to node displacements),
+/// with its scratch: the load part of `J = H_el − ∂f/∂x` for the corrector and Newton–Krylov.
+pub(crate) struct LoadJacobian {
+    /// Positions of the linearisation point, m per node.
+    at: Vec<Vector3<f64>>,
+    direction: Vec<Vector3<f64>>,
+    change: Vec<Vector3<f64>>,
+}
+
+impl LoadJacobian {
+    /// Scratch for a net of `nodes` nodes.
+    pub fn new(nodes: usize) -> Self {
+        LoadJacobian {
+            at: Vec::with_capacity(nodes),
+            direction: vec![Vector3::zeros(); nodes],
+            change: vec![Vector3::zeros(); nodes],
+        }
+    }
+
+    /// Linearises at the displacements `z` of `energy`'s unknowns.
+    pub fn linearise(&mut self, energy: &TotalEnergy, z: &[f64]) {
+        energy.positions(z, &mut self.at);
+    }
+
+    /// `out −= Pᵀ (∂f/∂x) P v` at the point of the last [`LoadJacobian::linearise`], for the
+    /// loads of `inputs`.
+    pub fn subtract_product(
+        &mut self,
+        energy: &TotalEnergy,
+        loads: &mut SceneLoads,
+        geometry: &NetGeometry,
+        inputs: &Inputs,
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SceneError> {
+        self.direction
+            .iter_mut()
+            .for_each(|d| *d = Vector3::zeros());
+        self.change.iter_mut().for_each(|d| *d = Vector3::zeros());
+        energy.scatter(v, &mut self.direction);
+        let result = loads.add_jacobian_product(
+            geometry,
+            &self.at,
+            inputs,
+            &self.direction,
+            &mut self.change,
+        );
+        energy.gather(&self.change, -1.0, out);
+        result
+    }
+}
 
 /// The loads of a scene.
 pub(crate) struct SceneLoads {
