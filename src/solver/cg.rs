@@ -4,7 +4,7 @@
 //! stiffness ratio it needs tens of thousands of iterations.
 
 use super::line_search::{minimise_along, Line, LineSearchParams, Trial};
-use super::{stop_before_iteration, Evaluations, Objective, Progress, Report, Termination};
+use super::{dot, stop_before_iteration, Evaluations, Objective, Progress, Report, Termination};
 use std::collections::VecDeque;
 use std::time::Instant;
 
@@ -59,11 +59,6 @@ pub struct ConjugateGradient {
     trial_grad: Vec<f64>,
     best_x: Vec<f64>,
     best_grad: Vec<f64>,
-}
-
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl ConjugateGradient {

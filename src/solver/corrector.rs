@@ -17,7 +17,7 @@
 
 use super::gmres::{Gmres, LinearOperator};
 use super::pcg::Pcg;
-use super::{stop_before_iteration, Evaluations, Progress, Report, Termination};
+use super::{norm, stop_before_iteration, Evaluations, Progress, Report, Termination};
 
 /// A square nonlinear system with its Jacobian and a kept preconditioner factorisation.
 pub trait FactoredSystem {
@@ -126,10 +126,6 @@ impl<S: FactoredSystem> LinearOperator for Linearised<'_, S> {
     fn precondition(&mut self, v: &mut [f64]) {
         self.0.precondition(v)
     }
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 impl Corrector {

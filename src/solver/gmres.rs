@@ -8,6 +8,7 @@
 //! factor, whose rounding is not — does not make the true residual drift from the one GMRES
 //! tracks.
 
+use super::{dot, norm};
 /// The operator and preconditioner of a linear system.
 pub trait LinearOperator {
     /// `out = A v`.
@@ -39,14 +40,6 @@ pub struct Gmres {
     work: Vec<f64>,
     /// The preconditioned basis `z_k = M⁻¹ v_k`, `restart` vectors.
     preconditioned: Vec<Vec<f64>>,
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 impl Gmres {

@@ -6,7 +6,7 @@
 //! CG search) if the trapezoid estimate of the energy change from the directional derivatives,
 //! `α (φ'(0) + φ'(α)) / 2`, is a decrease (the approximate Wolfe test of Hager and Zhang).
 
-use super::{Evaluations, Objective};
+use super::{dot, Evaluations, Objective};
 
 /// Parameters shared by the line searches.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,11 +54,6 @@ pub(crate) struct Accepted {
     pub step: f64,
     pub value: f64,
     pub residual: f64,
-}
-
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 fn evaluate<P: Objective>(

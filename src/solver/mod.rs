@@ -32,6 +32,18 @@ pub use shifted::{ShiftSchedule, Shifted};
 use std::fmt;
 use std::time::Instant;
 
+/// The Euclidean inner product.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The Euclidean norm.
+#[inline]
+pub(crate) fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
 /// Whether a solver's optional wall-clock `deadline` has passed.
 pub(crate) fn past(deadline: Option<Instant>) -> bool {
     deadline.is_some_and(|d| Instant::now() >= d)

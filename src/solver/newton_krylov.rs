@@ -9,7 +9,7 @@
 //! rejected and `σ` raised.
 
 use super::gmres::{Gmres, LinearOperator};
-use super::{stop_before_iteration, Evaluations, Progress, Report, Termination};
+use super::{norm, stop_before_iteration, Evaluations, Progress, Report, Termination};
 use std::time::Instant;
 
 /// A square nonlinear system with a Jacobian operator.
@@ -91,10 +91,6 @@ impl<S: NonlinearSystem> LinearOperator for Linearised<'_, S> {
     fn precondition(&mut self, v: &mut [f64]) {
         self.0.precondition(v)
     }
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 impl NewtonKrylov {

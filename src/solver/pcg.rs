@@ -9,6 +9,7 @@
 //! Notay 2000): a preconditioner that is not exactly linear — a single-precision factor —
 //! keeps the convergence of an exact one.
 
+use super::dot;
 use super::gmres::LinearOperator;
 
 /// Outcome of a CG solve.
@@ -31,11 +32,6 @@ pub struct Pcg {
     p: Vec<f64>,
     ap: Vec<f64>,
     best: Vec<f64>,
-}
-
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl Pcg {
