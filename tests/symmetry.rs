@@ -134,6 +134,29 @@ fn the_folded_unknowns_move_the_net_symmetrically_and_measure_its_largest_force(
         (measured - largest).abs() <= 1e-12 * largest,
         "{measured} against {largest}"
     );
+    // The folded energy evaluates one twine of each mirror pair, counted twice: its value is
+    // the whole net's, to the rounding of a sum of ~1,000 terms (absolute: loads times
+    // displacements of both signs cancel in it).
+    // (The total energy I(x): each is referenced at other positions.)
+    let v_full = full.value(&zero) + full.value_offset();
+    let v_folded = energy.value(&z) + energy.value_offset();
+    let size = full.value_offset().abs().max(v_full.abs());
+    assert!(
+        (v_folded - v_full).abs() <= 1e-12 * size,
+        "{v_folded} against {v_full}"
+    );
+    // Its folded gradient is the fold of the whole net's: the folded unknowns' forces at the
+    // nodes they move, summed over each mirror pair.
+    let mut g_fold_of_full = vec![Vector3::zeros(); p.len()];
+    full.scatter(&g_full, &mut g_fold_of_full);
+    let mut expected = vec![0.0; energy.dim()];
+    energy.gather(&g_fold_of_full, 1.0, &mut expected);
+    for (j, (a, e)) in g_folded.iter().zip(&expected).enumerate() {
+        assert!(
+            (a - e).abs() <= 1e-12 * largest,
+            "folded gradient {j}: {a} against {e}"
+        );
+    }
     // And the full gradient of a symmetric shape is symmetric (forces mirror images).
     let forces: Vec<Vector3<f64>> = g_full
         .chunks_exact(3)

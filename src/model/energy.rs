@@ -403,12 +403,14 @@ impl TotalEnergy {
         }
     }
 
+    /// The value at full displacements `z` (folded: `z` symmetric, each mirror pair of twines
+    /// evaluated once, see [`TotalEnergy::for_each_twine`]; likewise below).
     fn full_value(&self, z: &[f64]) -> f64 {
         let mut elastic = 0.0;
-        for k in 0..self.ends.len() {
+        self.for_each_twine(|k, weight| {
             let l0 = self.rest[k];
-            elastic += l0 * self.law.energy(self.twine_vector(z, k).norm() / l0);
-        }
+            elastic += weight * (l0 * self.law.energy(self.twine_vector(z, k).norm() / l0));
+        });
         if let Some(b) = &self.bending {
             for corner in b.knots.corners() {
                 let [a, c] = KnotBending::arms(corner, |t| self.twine_vector(z, t));
@@ -441,17 +443,17 @@ impl TotalEnergy {
             grad[3 * f + 2] = -l.z;
         }
         let mut elastic = 0.0;
-        for k in 0..self.ends.len() {
+        self.for_each_twine(|k, weight| {
             let l0 = self.rest[k];
             let d = self.twine_vector(z, k);
             let length = d.norm();
             let t = length / l0;
             if t <= 1.0 {
-                continue;
+                return;
             }
-            elastic += l0 * self.law.energy(t);
+            elastic += weight * (l0 * self.law.energy(t));
             // ∂e/∂x_b = T d/L, ∂e/∂x_a = −T d/L
-            let force = d * (self.law.tension(t) / length);
+            let force = d * (self.law.tension(t) / length) * weight;
             let (a, b) = self.ends[k];
             for (node, sign) in [(b, 1.0), (a, -1.0)] {
                 let u = self.node_unknown[node];
@@ -461,7 +463,7 @@ impl TotalEnergy {
                     grad[3 * u + 2] += sign * force.z;
                 }
             }
-        }
+        });
         if let Some(b) = &self.bending {
             elastic += self.add_bending_gradient(b, z, grad);
         }
@@ -508,8 +510,8 @@ impl TotalEnergy {
     fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
         values.iter_mut().for_each(|v| *v = 0.0);
         let cp = &self.pattern.col_ptr;
-        for k in 0..self.ends.len() {
-            let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]);
+        self.for_each_twine(|k, weight| {
+            let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]) * weight;
             let slot = self.slots[k];
             for f in [slot.lo, slot.hi] {
                 if f == FIXED {
@@ -531,7 +533,7 @@ impl TotalEnergy {
                     }
                 }
             }
-        }
+        });
         if let Some(b) = &self.bending {
             self.add_bending_hessian(b, z, values);
         }

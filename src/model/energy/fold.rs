@@ -55,16 +55,21 @@ pub(super) struct Fold {
     full_h: RefCell<Vec<f64>>,
     /// The node map, for symmetrising references.
     pub mirror: Mirror,
+    /// The twines an evaluation runs over, with their weights: one of each mirror pair of
+    /// twines, counted twice, and once each twine the mirror maps onto itself (at a symmetric
+    /// point a pair's two twines add the same to every folded quantity).
+    pub twines: Vec<(usize, f64)>,
 }
 
 impl Fold {
     /// The fold of the unknowns `node_unknown` / `free_nodes` (3 per free node) with the full
-    /// Hessian pattern `full` under `mirror`.
+    /// Hessian pattern `full` under `mirror`, for the twines of node ends `ends`.
     pub fn new(
         mirror: &Mirror,
         node_unknown: &[usize],
         free_nodes: &[usize],
         full: &HessianPattern,
+        ends: &[(usize, usize)],
     ) -> Fold {
         let nf = free_nodes.len();
         // Reduced block of each full block: the pair's lower block is its representative.
@@ -209,6 +214,7 @@ impl Fold {
             full_g: RefCell::new(vec![0.0; 3 * nf]),
             full_h: RefCell::new(vec![0.0; full.row_idx.len()]),
             mirror: mirror.clone(),
+            twines: representative_twines(mirror, ends),
         }
     }
 
@@ -299,6 +305,34 @@ impl Fold {
     }
 }
 
+/// One twine of each mirror pair (the lower index) with weight 2, and each twine the mirror
+/// maps onto itself (on the plane, or across it) with weight 1, in increasing order. A twine
+/// whose image is no twine cannot occur (`Mirror::of` checks the net maps onto itself).
+fn representative_twines(mirror: &Mirror, ends: &[(usize, usize)]) -> Vec<(usize, f64)> {
+    let pair = |a: usize, b: usize| (a.min(b), a.max(b));
+    let mut by_ends: Vec<((usize, usize), usize)> = ends
+        .iter()
+        .enumerate()
+        .map(|(k, &(a, b))| (pair(a, b), k))
+        .collect();
+    by_ends.sort_unstable();
+    ends.iter()
+        .enumerate()
+        .filter_map(|(k, &(a, b))| {
+            let image = pair(mirror.image(a), mirror.image(b));
+            let at = by_ends
+                .binary_search_by(|(e, _)| e.cmp(&image))
+                .expect("the mirror maps every twine onto a twine");
+            let other = by_ends[at].1;
+            match other.cmp(&k) {
+                Ordering::Greater => Some((k, 2.0)),
+                Ordering::Equal => Some((k, 1.0)),
+                Ordering::Less => None,
+            }
+        })
+        .collect()
+}
+
 /// The reduction as the energy's interface: the unknowns' map to nodes and their measure.
 impl TotalEnergy {
     /// Restricts the unknowns to the displacements that keep `mirror`'s symmetry (`Some`: the
@@ -311,6 +345,7 @@ impl TotalEnergy {
                 &self.node_unknown,
                 &self.free_nodes,
                 &self.pattern,
+                &self.ends,
             ))
         });
         if self.fold.is_some() {
@@ -336,13 +371,25 @@ impl TotalEnergy {
     /// Bytes the reduction of [`TotalEnergy::set_mirror`] takes, known before it is built:
     /// per full unknown its reduced index, two signs, full displacement, gradient and at most
     /// one reduced column start and node image (7 words); per stored Hessian entry its place,
-    /// two factors, full value and at most one reduced row index (5 words).
+    /// two factors, full value and at most one reduced row index (5 words); per twine at most
+    /// its index and weight, and its sorted ends with its index while they are built (5 words).
     pub fn fold_bytes(&self) -> usize {
         let word = std::mem::size_of::<f64>();
         let (unknowns, entries) = (3 * self.free_nodes.len(), self.pattern.row_idx.len());
         word.saturating_mul(7)
             .saturating_mul(unknowns)
             .saturating_add(word.saturating_mul(5).saturating_mul(entries))
+            .saturating_add(word.saturating_mul(5).saturating_mul(self.ends.len()))
+    }
+
+    /// Calls `each(k, weight)` for the twines an evaluation runs over: every twine with weight
+    /// 1, or, folded, the representatives of the mirror pairs (`Fold::twines`).
+    #[inline]
+    pub(super) fn for_each_twine(&self, mut each: impl FnMut(usize, f64)) {
+        match &self.fold {
+            Some(fold) => fold.twines.iter().for_each(|&(k, w)| each(k, w)),
+            None => (0..self.ends.len()).for_each(|k| each(k, 1.0)),
+        }
     }
 
     /// Sets `out[node]` (m) of every free node to its displacement in the unknowns `v`.
