@@ -152,6 +152,7 @@ impl Scene {
         // No corrector (no equilibrium to correct from, the minimisation method, or no room
         // for the warm workspace): the minimisation path is the step.
         let minimise = fallback || order.is_none() || order == Some(0) && !follows;
+        let corrected_here = matches!(corrected, Ok(true));
         let settled = match corrected {
             Ok(true) => Ok(()),
             Ok(false) if minimise => {
@@ -174,7 +175,13 @@ impl Scene {
             });
         }
         let positions = std::mem::take(&mut self.candidate);
-        let outputs = self.outputs_for(&positions, &target)?;
+        // A converged corrector leaves the loads at its equilibrium in `self.node_loads` and
+        // the residual force there in `total.residual` (`correct_once`): not computed again.
+        let outputs = if corrected_here {
+            self.outputs_under_loads(&positions, &target, Some(total.residual))
+        } else {
+            self.outputs_for(&positions, &target)?
+        };
         self.history
             .push(at, target, &positions, outputs.slack_twines);
         self.candidate = std::mem::replace(&mut self.state.positions, positions);

@@ -48,9 +48,7 @@ pub use crate::model::{LoadModel, RowShape, TwineLaw};
 pub use crate::net::{CodendSpec, MeshType, Opening};
 pub use crate::solver::Progress;
 
-use crate::model::{
-    largest_residual_force, KnotBending, LawError, SlackStiffness, Summary, TotalEnergy,
-};
+use crate::model::{KnotBending, LawError, SlackStiffness, Summary, TotalEnergy};
 use crate::net::{Codend, Net};
 use crate::solver::{ConjugateGradient, Newton, Termination};
 use corrector::WarmStep;
@@ -423,10 +421,21 @@ impl Scene {
     ) -> Result<Outputs, SceneError> {
         self.loads
             .at(&self.geometry, positions, inputs, &mut self.node_loads)?;
+        Ok(self.outputs_under_loads(positions, inputs, None))
+    }
+
+    /// Outputs of `positions` at `inputs` with `self.node_loads` the loads there, and the
+    /// residual force (`residual_force_of(positions)`) when the caller has it already.
+    fn outputs_under_loads(
+        &mut self,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+        residual: Option<f64>,
+    ) -> Outputs {
         let net = self.geometry.net();
         let (law, bending) = (self.energy.law(), self.energy.bending());
         let summary = Summary::compute_with(net, law, bending, positions, &self.node_loads);
-        let residual = largest_residual_force(net, law, bending, positions, &self.node_loads);
+        let residual = residual.unwrap_or_else(|| self.residual_force_of(positions));
         let applied_load = self
             .node_loads
             .iter()
@@ -435,7 +444,7 @@ impl Scene {
             .map(|(f, _)| f)
             .sum();
         let catch_front_radius = self.loads.front_radius(&self.geometry, positions, inputs);
-        Ok(Outputs {
+        Outputs {
             codend: positions[self.geometry.codend_node()],
             opening_force: summary.forces.opening_force,
             applied_load,
@@ -447,7 +456,7 @@ impl Scene {
             max_radius: summary.max_radius,
             residual,
             catch_front_radius,
-        })
+        }
     }
 
     /// All loads on every node with the net at `positions` (m) under `inputs`, N: the flow
