@@ -90,6 +90,22 @@ impl HessianPattern {
     }
 }
 
+/// Where a Hessian assembly adds each entry of the full pattern: into the full values, or —
+/// folded — into its place in the reduced pattern times the fold's factor (`fold.rs`).
+trait HessianSink {
+    fn add(&mut self, entry: usize, value: f64);
+}
+
+/// The full pattern's values.
+struct FullValues<'a>(&'a mut [f64]);
+
+impl HessianSink for FullValues<'_> {
+    #[inline]
+    fn add(&mut self, entry: usize, value: f64) {
+        self.0[entry] += value;
+    }
+}
+
 /// Where a twine's 3×3 blocks go in the Hessian values.
 #[derive(Clone, Copy, Debug)]
 struct TwineSlot {
@@ -502,13 +518,22 @@ impl TotalEnergy {
     /// [`TotalEnergy::pattern`].
     pub fn hessian_values(&self, z: &[f64], values: &mut [f64]) {
         match &self.fold {
-            Some(fold) => fold.hessian(z, values, |full, h| self.full_hessian_values(full, h)),
+            Some(fold) => fold.hessian(z, values, |full, sink| self.assemble_hessian(full, sink)),
             None => self.full_hessian_values(z, values),
         }
     }
 
     fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
         values.iter_mut().for_each(|v| *v = 0.0);
+        self.assemble_hessian(z, &mut FullValues(values));
+        if let Some(b) = &self.bending {
+            self.add_bending_hessian(b, z, values);
+        }
+    }
+
+    /// Adds the twines' Hessian blocks at full displacements `z` to `sink`, entry by entry of
+    /// the full pattern (folded: the representative twines, see [`TotalEnergy::for_each_twine`]).
+    fn assemble_hessian(&self, z: &[f64], sink: &mut impl HessianSink) {
         let cp = &self.pattern.col_ptr;
         self.for_each_twine(|k, weight| {
             let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]) * weight;
@@ -520,7 +545,7 @@ impl TotalEnergy {
                 for b in 0..3 {
                     let base = cp[3 * f + b];
                     for a in b..3 {
-                        values[base + a - b] += block[(a, b)];
+                        sink.add(base + a - b, block[(a, b)]);
                     }
                 }
             }
@@ -529,14 +554,11 @@ impl TotalEnergy {
                 for b in 0..3 {
                     let base = cp[3 * f + b] + (3 - b) + 3 * slot.neighbour;
                     for a in 0..3 {
-                        values[base + a] -= block[(a, b)];
+                        sink.add(base + a, -block[(a, b)]);
                     }
                 }
             }
         });
-        if let Some(b) = &self.bending {
-            self.add_bending_hessian(b, z, values);
-        }
     }
 
     /// Free-node block index of a node, if it is free.

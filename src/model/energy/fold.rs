@@ -13,7 +13,7 @@
 //! The stopping measure is the largest nodal force of the whole net: a pair's reduced force is
 //! the sum of two mirror-image forces of equal size, so it is halved.
 
-use super::{HessianPattern, TotalEnergy, FIXED};
+use super::{HessianPattern, HessianSink, TotalEnergy, FIXED};
 use crate::net::Mirror;
 use nalgebra::Vector3;
 use std::cell::RefCell;
@@ -28,6 +28,20 @@ use std::cmp::Ordering;
 pub enum Parity {
     Even,
     Odd,
+}
+
+/// The reduced Hessian values as the sink of a full assembly (see [`Fold::hessian`]).
+pub(super) struct FoldedValues<'a> {
+    values: &'a mut [f64],
+    places: &'a [usize],
+    factors: &'a [f64],
+}
+
+impl HessianSink for FoldedValues<'_> {
+    #[inline]
+    fn add(&mut self, entry: usize, value: f64) {
+        self.values[self.places[entry]] += self.factors[entry] * value;
+    }
 }
 
 /// The reduction of one energy's unknowns to its mirror-symmetric ones.
@@ -49,10 +63,9 @@ pub(super) struct Fold {
     /// per parity (0: nowhere).
     places: Vec<usize>,
     factors: [Vec<f64>; 2],
-    /// Scratch: full displacements, gradient and Hessian values.
+    /// Scratch: full displacements and gradient.
     full_z: RefCell<Vec<f64>>,
     full_g: RefCell<Vec<f64>>,
-    full_h: RefCell<Vec<f64>>,
     /// The node map, for symmetrising references.
     pub mirror: Mirror,
     /// The twines an evaluation runs over, with their weights: one of each mirror pair of
@@ -212,7 +225,6 @@ impl Fold {
             factors,
             full_z: RefCell::new(vec![0.0; 3 * nf]),
             full_g: RefCell::new(vec![0.0; 3 * nf]),
-            full_h: RefCell::new(vec![0.0; full.row_idx.len()]),
             mirror: mirror.clone(),
             twines: representative_twines(mirror, ends),
         }
@@ -281,18 +293,24 @@ impl Fold {
         full(&z)
     }
 
-    /// Runs `full(z, h)` (full Hessian values) on the expanded `y` and folds them into
-    /// `values` (reduced pattern).
-    pub fn hessian(&self, y: &[f64], values: &mut [f64], full: impl FnOnce(&[f64], &mut [f64])) {
+    /// Runs `assemble(z, sink)` on the expanded `y`, each full Hessian entry it adds going
+    /// straight to its place in `values` (reduced pattern) times its factor: the folded
+    /// Hessian `Pᵀ H P` without the full one.
+    pub fn hessian(
+        &self,
+        y: &[f64],
+        values: &mut [f64],
+        assemble: impl FnOnce(&[f64], &mut FoldedValues<'_>),
+    ) {
         let mut z = self.full_z.borrow_mut();
-        let mut h = self.full_h.borrow_mut();
         self.expand(y, &mut z);
-        full(&z, &mut h);
         values.iter_mut().for_each(|v| *v = 0.0);
-        let factors = &self.factors[self.parity];
-        for ((&k, &factor), &v) in self.places.iter().zip(factors).zip(h.iter()) {
-            values[k] += factor * v;
-        }
+        let mut sink = FoldedValues {
+            values,
+            places: &self.places,
+            factors: &self.factors[self.parity],
+        };
+        assemble(&z, &mut sink);
     }
 
     /// The largest nodal force of the whole net from a reduced gradient, N (NaN if any is).
@@ -371,14 +389,14 @@ impl TotalEnergy {
     /// Bytes the reduction of [`TotalEnergy::set_mirror`] takes, known before it is built:
     /// per full unknown its reduced index, two signs, full displacement, gradient and at most
     /// one reduced column start and node image (7 words); per stored Hessian entry its place,
-    /// two factors, full value and at most one reduced row index (5 words); per twine at most
-    /// its index and weight, and its sorted ends with its index while they are built (5 words).
+    /// two factors and at most one reduced row index (4 words); per twine at most its index
+    /// and weight, and its sorted ends with its index while they are built (5 words).
     pub fn fold_bytes(&self) -> usize {
         let word = std::mem::size_of::<f64>();
         let (unknowns, entries) = (3 * self.free_nodes.len(), self.pattern.row_idx.len());
         word.saturating_mul(7)
             .saturating_mul(unknowns)
-            .saturating_add(word.saturating_mul(5).saturating_mul(entries))
+            .saturating_add(word.saturating_mul(4).saturating_mul(entries))
             .saturating_add(word.saturating_mul(5).saturating_mul(self.ends.len()))
     }
 
