@@ -5,8 +5,8 @@
 
 mod common;
 
-use codend::model::{LoadModel, Parity, SlackStiffness, TotalEnergy};
-use codend::net::{reflect, Codend, Mirror, NetFile, Opening};
+use codend::model::{LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
+use codend::net::{reflect, Codend, CodendSpec, Mirror, NetFile, Opening};
 use codend::scene::{
     CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
 };
@@ -166,6 +166,68 @@ fn the_folded_unknowns_move_the_net_symmetrically_and_measure_its_largest_force(
     for (f, &node) in free.iter().enumerate() {
         let image = free.iter().position(|&n| n == mirror.image(node)).unwrap();
         assert!((forces[f] - reflect(&forces[image])).norm() <= 1e-12 * largest);
+    }
+}
+
+#[test]
+fn the_folded_energy_is_the_whole_nets_on_every_net_size() {
+    // Every net closes into the cod-end node with two twines from each knot of its last row
+    // (twines with the same two ends): the fold must count each of them, on small nets (where
+    // they lie on the plane or mirror each other across it) as on large ones.
+    for (around, along) in [
+        (3, 2),
+        (4, 2),
+        (5, 3),
+        (6, 4),
+        (9, 5),
+        (16, 8),
+        (21, 11),
+        (50, 26),
+    ] {
+        // Meshes wide enough for the ellipse (perimeter ~1.1 m) to be reached: 2 N l0 = 2 m.
+        let spec = CodendSpec {
+            meshes_around: around,
+            meshes_along: along,
+            mesh_side: 1.0 / around as f64,
+        };
+        let codend = Codend::new(spec, ELLIPSE).unwrap();
+        let net = &codend.net;
+        let mirror = Mirror::of(net).expect("the cod-end on an ellipse is mirror symmetric");
+        let mut folded = TotalEnergy::new(net, TwineLaw::paper(), EXACT);
+        // Stretched along the axis, so that every twine is taut and pulls.
+        let stretched: Vec<_> = net
+            .nodes
+            .iter()
+            .map(|p| Vector3::new(1.3 * p.x, p.y, p.z))
+            .collect();
+        folded.set_reference(&stretched);
+        folded.set_mirror(Some(&mirror));
+        let mut rng = SmallRng::seed_from_u64(around as u64);
+        let z: Vec<f64> = (0..folded.dim())
+            .map(|_| rng.gen_range(-1e-3..1e-3))
+            .collect();
+        let p = common::positions_of(&folded, &z);
+        let mut full = TotalEnergy::new(net, TwineLaw::paper(), EXACT);
+        full.set_reference(&p);
+        let zero = vec![0.0; full.dim()];
+        let g_full = gradient(&full, &zero);
+        let largest = TotalEnergy::max_nodal_force(&g_full);
+        let (v_full, v_folded) = (full.value(&zero), folded.value(&z));
+        // Sums of the same ~100–1,000 terms in another order: rounding.
+        assert!(
+            (v_folded - v_full).abs() <= 1e-12 * v_full.abs(),
+            "{around}x{along}: value {v_folded} against {v_full}"
+        );
+        let mut per_node = vec![Vector3::zeros(); p.len()];
+        full.scatter(&g_full, &mut per_node);
+        let mut expected = vec![0.0; folded.dim()];
+        folded.gather(&per_node, 1.0, &mut expected);
+        for (j, (a, e)) in gradient(&folded, &z).iter().zip(&expected).enumerate() {
+            assert!(
+                (a - e).abs() <= 1e-12 * largest,
+                "{around}x{along}: folded gradient {j}: {a} against {e}"
+            );
+        }
     }
 }
 

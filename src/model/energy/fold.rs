@@ -76,13 +76,15 @@ pub(super) struct Fold {
 
 impl Fold {
     /// The fold of the unknowns `node_unknown` / `free_nodes` (3 per free node) with the full
-    /// Hessian pattern `full` under `mirror`, for the twines of node ends `ends`.
+    /// Hessian pattern `full` under `mirror`, for the twines of node ends `ends` and rest
+    /// lengths `rest`.
     pub fn new(
         mirror: &Mirror,
         node_unknown: &[usize],
         free_nodes: &[usize],
         full: &HessianPattern,
         ends: &[(usize, usize)],
+        rest: &[f64],
     ) -> Fold {
         let nf = free_nodes.len();
         // Reduced block of each full block: the pair's lower block is its representative.
@@ -226,7 +228,7 @@ impl Fold {
             full_z: RefCell::new(vec![0.0; 3 * nf]),
             full_g: RefCell::new(vec![0.0; 3 * nf]),
             mirror: mirror.clone(),
-            twines: representative_twines(mirror, ends),
+            twines: representative_twines(mirror, ends, rest),
         }
     }
 
@@ -324,24 +326,38 @@ impl Fold {
 }
 
 /// One twine of each mirror pair (the lower index) with weight 2, and each twine the mirror
-/// maps onto itself (on the plane, or across it) with weight 1, in increasing order. A twine
+/// maps onto itself (on the plane, or across it) with weight 1, in increasing order, for the
+/// twines of node ends `ends` and rest lengths `rest`. Twines with the same two ends (the
+/// last row's two twines into the cod-end node) are told apart by rank: the i-th twine (by
+/// index) of the ends (a, b) and rest length l maps to the i-th of (σa, σb) and l. A twine
 /// whose image is no twine cannot occur (`Mirror::of` checks the net maps onto itself).
-fn representative_twines(mirror: &Mirror, ends: &[(usize, usize)]) -> Vec<(usize, f64)> {
-    let pair = |a: usize, b: usize| (a.min(b), a.max(b));
-    let mut by_ends: Vec<((usize, usize), usize)> = ends
+fn representative_twines(
+    mirror: &Mirror,
+    ends: &[(usize, usize)],
+    rest: &[f64],
+) -> Vec<(usize, f64)> {
+    let key = |a: usize, b: usize, l: f64| (a.min(b), a.max(b), l.to_bits());
+    // (ends, rest length, index), sorted: a group of equal keys is contiguous, by index.
+    let mut sorted: Vec<((usize, usize, u64), usize)> = ends
         .iter()
+        .zip(rest)
         .enumerate()
-        .map(|(k, &(a, b))| (pair(a, b), k))
+        .map(|(k, (&(a, b), &l))| (key(a, b, l), k))
         .collect();
-    by_ends.sort_unstable();
+    sorted.sort_unstable();
+    let first_of = |group: (usize, usize, u64)| sorted.partition_point(|(g, _)| *g < group);
     ends.iter()
+        .zip(rest)
         .enumerate()
-        .filter_map(|(k, &(a, b))| {
-            let image = pair(mirror.image(a), mirror.image(b));
-            let at = by_ends
-                .binary_search_by(|(e, _)| e.cmp(&image))
-                .expect("the mirror maps every twine onto a twine");
-            let other = by_ends[at].1;
+        .filter_map(|(k, (&(a, b), &l))| {
+            let own = key(a, b, l);
+            let rank = sorted
+                .binary_search(&(own, k))
+                .expect("every twine is in the list")
+                - first_of(own);
+            let image = key(mirror.image(a), mirror.image(b), l);
+            let (at, other) = sorted[first_of(image) + rank];
+            assert_eq!(at, image, "the mirror maps every twine onto a twine");
             match other.cmp(&k) {
                 Ordering::Greater => Some((k, 2.0)),
                 Ordering::Equal => Some((k, 1.0)),
@@ -364,6 +380,7 @@ impl TotalEnergy {
                 &self.free_nodes,
                 &self.pattern,
                 &self.ends,
+                &self.rest,
             ))
         });
         if self.fold.is_some() {
@@ -397,7 +414,7 @@ impl TotalEnergy {
         word.saturating_mul(7)
             .saturating_mul(unknowns)
             .saturating_add(word.saturating_mul(4).saturating_mul(entries))
-            .saturating_add(word.saturating_mul(5).saturating_mul(self.ends.len()))
+            .saturating_add(word.saturating_mul(6).saturating_mul(self.ends.len()))
     }
 
     /// Calls `each(k, weight)` for the twines an evaluation runs over: every twine with weight
