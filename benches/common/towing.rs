@@ -174,8 +174,9 @@ pub fn scenarios(net: Net, quick: bool, method: StepMethod) -> Vec<Scenario> {
     ]
 }
 
-/// Single large changes inside one step, under Morison drag: 10° yaw, +5 % opening, +30 %
-/// speed (the targets), and the dead-load 2° yaw and +2 % opening it names.
+/// Single large changes inside one step, under Morison drag: 10° yaw (with 8° and 12°),
+/// +5 % opening, +30 % speed (the targets), and the dead-load 2° yaw and +2 % opening
+/// it names.
 pub fn single_changes(net: Net, method: StepMethod) -> Vec<(&'static str, Scenario)> {
     let s = |loads| Scenario {
         net,
@@ -188,7 +189,11 @@ pub fn single_changes(net: Net, method: StepMethod) -> Vec<(&'static str, Scenar
     vec![
         ("yaw 2°", s(Loads::Paper)),
         ("opening +2 %", s(Loads::Paper)),
+        // Beside 10°, 8° and 12°: on the paper net these steps are chaotic (from 5 to 30 s and
+        // 1 to 7 sub-steps with rounding-level changes of the code), one angle alone says little.
+        ("yaw 8°", s(Loads::Morison)),
         ("yaw 10°", s(Loads::Morison)),
+        ("yaw 12°", s(Loads::Morison)),
         ("opening +5 %", s(Loads::Morison)),
         ("speed +30 %", s(Loads::Morison)),
     ]
@@ -332,8 +337,11 @@ impl Scenario {
         let mut scene = Scene::new(&config, None).expect("cold start");
         let base = scene.inputs();
         let target = match change {
-            "yaw 2°" | "yaw 10°" => {
-                let deg: f64 = if change == "yaw 2°" { 2.0 } else { 10.0 };
+            yaw if yaw.starts_with("yaw ") => {
+                let deg: f64 = yaw["yaw ".len()..]
+                    .trim_end_matches('°')
+                    .parse()
+                    .expect("a yaw in degrees");
                 let y = deg.to_radians();
                 Inputs {
                     flow: Vector3::new(y.cos(), y.sin(), 0.0),
