@@ -5,7 +5,7 @@
 
 mod common;
 
-use codend::model::{LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
+use codend::model::{KnotBending, LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
 use codend::net::{reflect, Codend, CodendSpec, Mirror, NetFile, Opening};
 use codend::scene::{
     CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
@@ -226,6 +226,47 @@ fn the_folded_energy_is_the_whole_nets_on_every_net_size() {
             assert!(
                 (a - e).abs() <= 1e-12 * largest,
                 "{around}x{along}: folded gradient {j}: {a} against {e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_folded_energy_with_knot_bending_keeps_its_bending_hessian() {
+    // Scenes never fold an energy with knot bending (`usable_mirror`), but the energy itself
+    // may be folded: its Hessian must then carry the corners' bending as its gradient does.
+    let codend = Codend::new(common::small_spec(), ELLIPSE).unwrap();
+    let net = &codend.net;
+    let bending = KnotBending::new(net, &codend.corners, 0.01).expect("valid corners");
+    let mut energy = TotalEnergy::with_bending(net, TwineLaw::paper(), EXACT, bending);
+    let stretched: Vec<_> = net
+        .nodes
+        .iter()
+        .map(|p| Vector3::new(1.2 * p.x, p.y, p.z))
+        .collect();
+    energy.set_reference(&stretched);
+    let mirror = Mirror::of(net).expect("the cod-end on an ellipse is mirror symmetric");
+    energy.set_mirror(Some(&mirror));
+    let mut rng = SmallRng::seed_from_u64(11);
+    let z: Vec<f64> = (0..energy.dim())
+        .map(|_| rng.gen_range(-1e-3..1e-3))
+        .collect();
+    let g = gradient(&energy, &z);
+    let h = dense_hessian(&energy, &z);
+    let fd = fd_hessian(&energy, &z, H);
+    let scale = h.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+    for i in 0..h.nrows() {
+        for j in 0..h.ncols() {
+            // The kept diagonal of a plane node's z is the one entry no difference sees.
+            if i == j && g[i] == 0.0 && fd[(i, j)] == 0.0 {
+                continue;
+            }
+            // As for the folded Hessian without bending above.
+            assert!(
+                (h[(i, j)] - fd[(i, j)]).abs() <= 1e-6 * scale,
+                "Hessian ({i}, {j}): {} against {}",
+                h[(i, j)],
+                fd[(i, j)]
             );
         }
     }

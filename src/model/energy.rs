@@ -526,13 +526,11 @@ impl TotalEnergy {
     fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
         values.iter_mut().for_each(|v| *v = 0.0);
         self.assemble_hessian(z, &mut FullValues(values));
-        if let Some(b) = &self.bending {
-            self.add_bending_hessian(b, z, values);
-        }
     }
 
-    /// Adds the twines' Hessian blocks at full displacements `z` to `sink`, entry by entry of
-    /// the full pattern (folded: the representative twines, see [`TotalEnergy::for_each_twine`]).
+    /// Adds the Hessian blocks at full displacements `z` to `sink`, entry by entry of the full
+    /// pattern: the twines' (folded: the representative twines, see
+    /// [`TotalEnergy::for_each_twine`]), then the knots' bending, if any (every corner).
     fn assemble_hessian(&self, z: &[f64], sink: &mut impl HessianSink) {
         let cp = &self.pattern.col_ptr;
         self.for_each_twine(|k, weight| {
@@ -559,6 +557,9 @@ impl TotalEnergy {
                 }
             }
         });
+        if let Some(b) = &self.bending {
+            self.add_bending_hessian(b, z, sink);
+        }
     }
 
     /// Free-node block index of a node, if it is free.

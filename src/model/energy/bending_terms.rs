@@ -1,7 +1,7 @@
 //! The mesh-opening stiffness's share of [`TotalEnergy`]'s gradient and Hessian, over the
 //! corners' slots in the unknowns and the Hessian pattern (built with the pattern).
 
-use super::{Bending, TotalEnergy, FIXED};
+use super::{Bending, HessianSink, TotalEnergy, FIXED};
 use crate::model::bending::{CornerAngle, KnotBending};
 
 impl TotalEnergy {
@@ -25,8 +25,8 @@ impl TotalEnergy {
         energy
     }
 
-    /// Adds the bending Hessian at `z` to `values` (pattern order).
-    pub(super) fn add_bending_hessian(&self, b: &Bending, z: &[f64], values: &mut [f64]) {
+    /// Adds the bending Hessian at `z` to `sink`, entry by entry of the full pattern.
+    pub(super) fn add_bending_hessian(&self, b: &Bending, z: &[f64], sink: &mut impl HessianSink) {
         let cp = &self.pattern.col_ptr;
         for (corner, slot) in b.knots.corners().iter().zip(&b.slots) {
             let [a, c] = KnotBending::arms(corner, |t| self.twine_vector(z, t));
@@ -43,12 +43,12 @@ impl TotalEnergy {
                         let base = cp[3 * uq + col];
                         if up == uq {
                             for row in col..3 {
-                                values[base + row - col] += block[(row, col)];
+                                sink.add(base + row - col, block[(row, col)]);
                             }
                         } else {
                             let base = base + (3 - col) + 3 * slot.neighbour[p][q];
                             for row in 0..3 {
-                                values[base + row] += block[(row, col)];
+                                sink.add(base + row, block[(row, col)]);
                             }
                         }
                     }
