@@ -84,24 +84,30 @@ fn the_folded_energy_has_the_gradient_and_hessian_of_its_own_values() {
                 "gradient {j}: {a} against {e}"
             );
         }
-        let h = dense_hessian(&energy, &z);
-        let fd = fd_hessian(&energy, &z, H);
-        let scale = h.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
-        for i in 0..h.nrows() {
-            for j in 0..h.ncols() {
-                // The kept diagonal of a plane node's z (its gradient is 0 by construction)
-                // is the one entry no difference sees.
-                if i == j && g[i] == 0.0 && fd[(i, j)] == 0.0 {
-                    continue;
-                }
-                let (a, e) = (h[(i, j)], fd[(i, j)]);
-                // As for the full Hessian (tests/derivatives.rs): truncation and rounding of
-                // the differenced gradient are below 1e-7 of the largest entry.
-                assert!(
-                    (a - e).abs() <= 1e-6 * scale,
-                    "Hessian ({i}, {j}): {a} against {e}"
-                );
+        assert_hessian_of_the_gradient(&energy, &z, &g);
+    }
+}
+
+/// The folded energy's Hessian at `z` (gradient `g` there) against central differences of its
+/// gradient.
+fn assert_hessian_of_the_gradient(energy: &TotalEnergy, z: &[f64], g: &[f64]) {
+    let h = dense_hessian(energy, z);
+    let fd = fd_hessian(energy, z, H);
+    let scale = h.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+    for i in 0..h.nrows() {
+        for j in 0..h.ncols() {
+            // The kept diagonal of a plane node's z (its gradient is 0 by construction) is the
+            // one entry no difference sees.
+            if i == j && g[i] == 0.0 && fd[(i, j)] == 0.0 {
+                continue;
             }
+            let (a, e) = (h[(i, j)], fd[(i, j)]);
+            // As for the full Hessian (tests/derivatives.rs): truncation and rounding of the
+            // differenced gradient are below 1e-7 of the largest entry.
+            assert!(
+                (a - e).abs() <= 1e-6 * scale,
+                "Hessian ({i}, {j}): {a} against {e}"
+            );
         }
     }
 }
@@ -252,24 +258,7 @@ fn a_folded_energy_with_knot_bending_keeps_its_bending_hessian() {
         .map(|_| rng.gen_range(-1e-3..1e-3))
         .collect();
     let g = gradient(&energy, &z);
-    let h = dense_hessian(&energy, &z);
-    let fd = fd_hessian(&energy, &z, H);
-    let scale = h.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
-    for i in 0..h.nrows() {
-        for j in 0..h.ncols() {
-            // The kept diagonal of a plane node's z is the one entry no difference sees.
-            if i == j && g[i] == 0.0 && fd[(i, j)] == 0.0 {
-                continue;
-            }
-            // As for the folded Hessian without bending above.
-            assert!(
-                (h[(i, j)] - fd[(i, j)]).abs() <= 1e-6 * scale,
-                "Hessian ({i}, {j}): {} against {}",
-                h[(i, j)],
-                fd[(i, j)]
-            );
-        }
-    }
+    assert_hessian_of_the_gradient(&energy, &z, &g);
 }
 
 fn config(loads: LoadModel, blocked: f64, flow: Vector3<f64>, symmetry: Symmetry) -> SceneConfig {
