@@ -132,23 +132,13 @@ pub fn generate(md: &ModelDescription, variables: &[Variable], guid: &str) -> St
         writeln!(w, "    Variable {{").unwrap();
         writeln!(w, "        name: {:?},", v.name).unwrap();
         writeln!(w, "        value_reference: {},", v.value_reference).unwrap();
-        writeln!(w, "        kind: Kind::{},", v.kind.variant()).unwrap();
-        writeln!(
-            w,
-            "        causality: Causality::{},",
-            v.causality.variant()
-        )
-        .unwrap();
-        writeln!(
-            w,
-            "        variability: Variability::{},",
-            v.variability.variant()
-        )
-        .unwrap();
+        writeln!(w, "        kind: Kind::{:?},", v.kind).unwrap();
+        writeln!(w, "        causality: Causality::{:?},", v.causality).unwrap();
+        writeln!(w, "        variability: Variability::{:?},", v.variability).unwrap();
         writeln!(
             w,
             "        initial: {},",
-            option(v.initial.map(|i| format!("Initial::{}", i.variant())))
+            option(v.initial.map(|i| format!("Initial::{i:?}")))
         )
         .unwrap();
         writeln!(w, "        start: {},", option(v.start.clone())).unwrap();

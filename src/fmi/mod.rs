@@ -21,6 +21,7 @@
 //! does nothing when the inputs have not changed. Failure statuses are described in
 //! `instance.rs` and in the FMU's documentation.
 
+mod attributes;
 mod boundary;
 pub mod exports;
 mod failure;
