@@ -48,6 +48,10 @@ impl fmt::Display for CholeskyError {
     }
 }
 
+/// Right-hand sides at most per [`SparseCholesky::solve_columns_in_place`] (its workspace is
+/// sized for them): the six inputs of a sensitivity matrix.
+pub const MAX_COLUMNS: usize = 6;
+
 /// Factor storage for one sparsity pattern.
 pub struct SparseCholesky {
     dim: usize,
@@ -154,7 +158,7 @@ impl SparseCholesky {
         .map_err(|e| CholeskyError::BadPattern(format!("symbolic analysis: {e:?}")))?;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+            symbolic.solve_in_place_scratch::<f64>(MAX_COLUMNS, Par::Seq),
         ]);
         let needed_bytes = Self::storage_bytes(&symbolic, req.size_bytes(), dim, row_idx);
         if needed_bytes > allowed_bytes {
@@ -236,7 +240,7 @@ impl SparseCholesky {
             Precision::Single => Factor::Single {
                 factor: vec![0.0; len],
                 matrix: vec![0.0; self.row_idx.len()],
-                rhs: vec![0.0; self.dim],
+                rhs: vec![0.0; self.dim * MAX_COLUMNS],
             },
         };
         self.factorised = false;
@@ -320,13 +324,30 @@ impl SparseCholesky {
     /// # Panics
     /// If no factorisation succeeded since the last failure (a caller bug).
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        self.solve_columns_in_place(rhs, 1);
+    }
+
+    /// Solves `A X = B` in place for the `columns` right-hand sides stored one after the other
+    /// in `rhs` (column-major, `dim × columns`): one pass over the factor for all of them (the
+    /// triangular solves are memory-bound, so a few columns cost little more than one).
+    ///
+    /// # Panics
+    /// If no factorisation succeeded since the last failure, if `columns` is 0 or more than
+    /// [`MAX_COLUMNS`], or if `rhs` is not `dim × columns` long (caller bugs).
+    pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) {
         assert!(self.factorised, "solve without a factorisation");
+        assert!(
+            (1..=MAX_COLUMNS).contains(&columns) && rhs.len() == self.dim * columns,
+            "{columns} right-hand sides of {} values for dimension {}",
+            rhs.len(),
+            self.dim
+        );
         let stack = MemStack::new(&mut self.workspace);
         match &mut self.factor {
             Factor::Double(factor) => LltRef::<'_, usize, f64>::new(&self.symbolic, factor)
                 .solve_in_place_with_conj(
                     Conj::No,
-                    MatMut::from_column_major_slice_mut(rhs, self.dim, 1),
+                    MatMut::from_column_major_slice_mut(rhs, self.dim, columns),
                     Par::Seq,
                     stack,
                 ),
@@ -335,12 +356,13 @@ impl SparseCholesky {
                 rhs: single,
                 ..
             } => {
+                let single = &mut single[..rhs.len()];
                 for (s, r) in single.iter_mut().zip(rhs.iter()) {
                     *s = *r as f32;
                 }
                 LltRef::<'_, usize, f32>::new(&self.symbolic, factor).solve_in_place_with_conj(
                     Conj::No,
-                    MatMut::from_column_major_slice_mut(single, self.dim, 1),
+                    MatMut::from_column_major_slice_mut(single, self.dim, columns),
                     Par::Seq,
                     stack,
                 );
@@ -447,5 +469,45 @@ mod tests {
             chol.factorise(&values),
             Err(CholeskyError::NotPositiveDefinite)
         );
+    }
+
+    /// Several right-hand sides in one pass give each column what it gets alone, in double
+    /// and in single precision.
+    #[test]
+    fn solves_several_columns_as_each_alone() {
+        let n = 30;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            row_idx.push(j);
+            values.push(3.0 + (j as f64).cos());
+            if j + 1 < n {
+                row_idx.push(j + 1);
+                values.push(-1.0);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        for precision in [Precision::Double, Precision::Single] {
+            let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
+            chol.set_precision(precision);
+            chol.factorise(&values).unwrap();
+            let columns = MAX_COLUMNS;
+            let b: Vec<f64> = (0..n * columns)
+                .map(|k| ((k * 7 + 3) as f64).sin())
+                .collect();
+            let mut together = b.clone();
+            chol.solve_columns_in_place(&mut together, columns);
+            for (j, column) in b.chunks(n).enumerate() {
+                let mut alone = column.to_vec();
+                chol.solve_in_place(&mut alone);
+                // Column by column the triangular solves are the same operations.
+                assert_eq!(
+                    &together[j * n..(j + 1) * n],
+                    &alone[..],
+                    "{precision:?} column {j}"
+                );
+            }
+        }
     }
 }

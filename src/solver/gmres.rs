@@ -118,47 +118,20 @@ impl Gmres {
                         *v = w / next;
                     }
                 }
-                // Apply the previous rotations to the new column, then make a new one.
-                for i in 0..k {
-                    let (c, s) = (self.cosines[i], self.sines[i]);
-                    let (x0, x1) = (self.hessenberg[h(i, k)], self.hessenberg[h(i + 1, k)]);
-                    self.hessenberg[h(i, k)] = c * x0 + s * x1;
-                    self.hessenberg[h(i + 1, k)] = -s * x0 + c * x1;
-                }
-                let (x0, x1) = (self.hessenberg[h(k, k)], self.hessenberg[h(k + 1, k)]);
-                let r = x0.hypot(x1);
-                let (c, s) = if r == 0.0 {
-                    (1.0, 0.0)
-                } else {
-                    (x0 / r, x1 / r)
-                };
-                self.cosines[k] = c;
-                self.sines[k] = s;
-                self.hessenberg[h(k, k)] = r;
-                self.hessenberg[h(k + 1, k)] = 0.0;
-                self.rhs[k + 1] = -s * self.rhs[k];
-                self.rhs[k] *= c;
+                rotate_column(
+                    &mut self.hessenberg,
+                    &mut self.cosines,
+                    &mut self.sines,
+                    &mut self.rhs,
+                    k,
+                );
                 k += 1;
                 report.relative_residual = self.rhs[k].abs() / b_norm;
                 if report.relative_residual <= rtol || next == 0.0 {
                     break;
                 }
             }
-            // y = H⁻¹ g (upper triangular k × k), x += M⁻¹ V y.
-            let mut y = vec![0.0; k];
-            for i in (0..k).rev() {
-                let mut s = self.rhs[i];
-                for (j, yj) in y.iter().enumerate().skip(i + 1) {
-                    s -= self.hessenberg[h(i, j)] * yj;
-                }
-                let d = self.hessenberg[h(i, i)];
-                y[i] = if d != 0.0 { s / d } else { 0.0 };
-            }
-            for (j, yj) in y.iter().enumerate() {
-                for (xi, z) in x.iter_mut().zip(&self.preconditioned[j]) {
-                    *xi += yj * z;
-                }
-            }
+            add_correction(&self.hessenberg, &self.rhs, &self.preconditioned, k, x);
             if report.relative_residual <= rtol {
                 return report;
             }
@@ -168,6 +141,67 @@ impl Gmres {
             for ((v, bi), w) in self.basis[0].iter_mut().zip(b).zip(&self.work) {
                 *v = bi - w;
             }
+        }
+    }
+}
+
+/// Applies the previous `k` Givens rotations to column `k` of the Hessenberg matrix
+/// (column-major, `m + 1` rows for `m = cosines.len()`), makes the rotation that zeroes its
+/// subdiagonal, and applies it to the rotated right-hand side `g`.
+pub(super) fn rotate_column(
+    hessenberg: &mut [f64],
+    cosines: &mut [f64],
+    sines: &mut [f64],
+    g: &mut [f64],
+    k: usize,
+) {
+    let m = cosines.len();
+    let h = |i: usize, j: usize| i + j * (m + 1);
+    for i in 0..k {
+        let (c, s) = (cosines[i], sines[i]);
+        let (x0, x1) = (hessenberg[h(i, k)], hessenberg[h(i + 1, k)]);
+        hessenberg[h(i, k)] = c * x0 + s * x1;
+        hessenberg[h(i + 1, k)] = -s * x0 + c * x1;
+    }
+    let (x0, x1) = (hessenberg[h(k, k)], hessenberg[h(k + 1, k)]);
+    let r = x0.hypot(x1);
+    let (c, s) = if r == 0.0 {
+        (1.0, 0.0)
+    } else {
+        (x0 / r, x1 / r)
+    };
+    cosines[k] = c;
+    sines[k] = s;
+    hessenberg[h(k, k)] = r;
+    hessenberg[h(k + 1, k)] = 0.0;
+    g[k + 1] = -s * g[k];
+    g[k] *= c;
+}
+
+/// `x += Z y` with `y = H⁻¹ g` of a cycle of `k` vectors (`H` the rotated, upper triangular
+/// `k × k` Hessenberg block, `m + 1` rows for `m = preconditioned.len()`; `Z` the
+/// preconditioned basis).
+pub(super) fn add_correction(
+    hessenberg: &[f64],
+    g: &[f64],
+    preconditioned: &[Vec<f64>],
+    k: usize,
+    x: &mut [f64],
+) {
+    let m = preconditioned.len();
+    let h = |i: usize, j: usize| i + j * (m + 1);
+    let mut y = vec![0.0; k];
+    for i in (0..k).rev() {
+        let mut s = g[i];
+        for (j, yj) in y.iter().enumerate().skip(i + 1) {
+            s -= hessenberg[h(i, j)] * yj;
+        }
+        let d = hessenberg[h(i, i)];
+        y[i] = if d != 0.0 { s / d } else { 0.0 };
+    }
+    for (j, yj) in y.iter().enumerate() {
+        for (xi, z) in x.iter_mut().zip(&preconditioned[j]) {
+            *xi += yj * z;
         }
     }
 }

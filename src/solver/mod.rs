@@ -9,6 +9,7 @@
 //! For systems that are not gradients (loads that follow the net) there is an inexact
 //! Newton–Krylov solver ([`NewtonKrylov`] over [`NonlinearSystem`], GMRES inside).
 
+mod block_gmres;
 mod cg;
 mod cholesky;
 mod corrector;
@@ -19,8 +20,9 @@ mod newton_krylov;
 mod pcg;
 mod shifted;
 
+pub use block_gmres::{BlockGmres, BlockOperator, BlockReport};
 pub use cg::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
-pub use cholesky::{CholeskyError, Precision, SparseCholesky};
+pub use cholesky::{CholeskyError, Precision, SparseCholesky, MAX_COLUMNS};
 pub use corrector::{Corrector, CorrectorParams, CorrectorWork, FactoredSystem};
 pub use gmres::{Gmres, GmresReport, LinearOperator};
 pub use line_search::LineSearchParams;
