@@ -109,6 +109,30 @@ fn load_jacobian_matches_central_differences_morison_and_catch() {
     );
 }
 
+/// The Krylov products apply the twines' Morison blocks computed once per linearisation
+/// (`LoadModel::twine_jacobians`): the same sums of the same products as computing them in
+/// every product, so the solvers' iterates are unchanged bit for bit.
+#[test]
+fn kept_twine_blocks_give_the_jacobian_product_bit_for_bit() {
+    let scene = solved(&config(circle(), LoadModel::morison(), 0.0));
+    let flow = Vector3::new(1.2, 0.4, -0.3);
+    let positions = scene.positions().to_vec();
+    let v = direction(positions.len());
+    let model = LoadModel::morison();
+    let mut fresh = vec![Vector3::zeros(); positions.len()];
+    model.add_jacobian_product(scene.net(), &positions, flow, &v, &mut fresh);
+    let mut blocks = Vec::new();
+    model.twine_jacobians(scene.net(), &positions, flow, &mut blocks);
+    assert_eq!(blocks.len(), scene.net().twines.len());
+    let mut kept = vec![Vector3::zeros(); positions.len()];
+    LoadModel::add_linearised_product(scene.net(), &blocks, &v, &mut kept);
+    assert!(fresh.iter().any(|f| f.norm() > 1.0), "a real Jacobian");
+    assert_eq!(kept, fresh);
+    // Dead loads have no blocks and no product.
+    LoadModel::paper().twine_jacobians(scene.net(), &positions, flow, &mut blocks);
+    assert!(blocks.is_empty());
+}
+
 #[test]
 fn frozen_shape_drag_scales_as_the_speed_squared() {
     let mut scene = solved(&config(circle(), LoadModel::morison(), 4.0));

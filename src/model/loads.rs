@@ -16,7 +16,7 @@
 
 use super::morison::TwineDrag;
 use crate::net::Net;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// How the flow loads the net. Forces in N, speeds in m/s.
@@ -400,22 +400,73 @@ impl LoadModel {
         let Some(drag) = self.morison_factors() else {
             return;
         };
-        let moving = |i: usize| {
-            if net.fixed[i] && !fixed_move {
-                Vector3::zeros()
-            } else {
-                v[i]
-            }
-        };
-        for t in &net.twines {
-            let j = drag.jacobian(positions[t.b] - positions[t.a], flow);
-            let half = j * (moving(t.b) - moving(t.a)) * 0.5;
-            if !net.fixed[t.a] {
-                out[t.a] += half;
-            }
-            if !net.fixed[t.b] {
-                out[t.b] += half;
-            }
+        add_block_products(net, v, fixed_move, out, |t| {
+            drag.jacobian(positions[t.b] - positions[t.a], flow)
+        });
+    }
+
+    /// The Morison blocks `∂G/∂d` of every twine (N/m) at `positions` in `flow`, in the order of
+    /// `net.twines`, into `blocks` (emptied first; left empty for the dead-load models): for
+    /// [`LoadModel::add_linearised_product`], which applies them to many directions without
+    /// computing them again.
+    pub fn twine_jacobians(
+        &self,
+        net: &Net,
+        positions: &[Vector3<f64>],
+        flow: Vector3<f64>,
+        blocks: &mut Vec<Matrix3<f64>>,
+    ) {
+        blocks.clear();
+        if let Some(drag) = self.morison_factors() {
+            blocks.extend(
+                net.twines
+                    .iter()
+                    .map(|t| drag.jacobian(positions[t.b] - positions[t.a], flow)),
+            );
+        }
+    }
+
+    /// [`LoadModel::add_jacobian_product`] with the blocks of [`LoadModel::twine_jacobians`]
+    /// at the same positions and flow: the same sums of the same products, bit for bit.
+    /// Nothing for empty `blocks` (dead loads).
+    pub fn add_linearised_product(
+        net: &Net,
+        blocks: &[Matrix3<f64>],
+        v: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        if blocks.is_empty() {
+            return;
+        }
+        assert_eq!(blocks.len(), net.twines.len(), "one block per twine");
+        let mut next = blocks.iter();
+        add_block_products(net, v, false, out, |_| *next.next().expect("checked above"));
+    }
+}
+
+/// Adds to each free end of each twine half of `block(twine) (v_b − v_a)`, the twines in
+/// their order; with `fixed_move` the fixed ends move by their entries of `v` too.
+fn add_block_products(
+    net: &Net,
+    v: &[Vector3<f64>],
+    fixed_move: bool,
+    out: &mut [Vector3<f64>],
+    mut block: impl FnMut(&crate::net::Twine) -> Matrix3<f64>,
+) {
+    let moving = |i: usize| {
+        if net.fixed[i] && !fixed_move {
+            Vector3::zeros()
+        } else {
+            v[i]
+        }
+    };
+    for t in &net.twines {
+        let half = block(t) * (moving(t.b) - moving(t.a)) * 0.5;
+        if !net.fixed[t.a] {
+            out[t.a] += half;
+        }
+        if !net.fixed[t.b] {
+            out[t.b] += half;
         }
     }
 }

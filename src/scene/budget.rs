@@ -250,11 +250,13 @@ impl MemoryEstimate {
         };
         // Two Hessians and the factor's pattern copy; the pseudo-time scaling, GMRES's 31 basis
         // vectors and 2 more, Newton–Krylov's 5; per node the residual's positions, loads,
-        // linearisation point, direction and load change; the factor's analysis.
+        // linearisation point, direction and load change; per twine the load Jacobian's 3×3
+        // block at the linearisation point; the factor's analysis.
         let follower_rest = bytes(&[
             (entries, 3 * WORD),
             (unknowns, (1 + 33 + 5 + 3) * WORD),
             (n, 5 * VECTOR),
+            (t, 9 * WORD),
         ])
         .saturating_add(factor_analysis);
         let follower = if follows {
@@ -265,11 +267,13 @@ impl MemoryEstimate {
         // Hessian and factorised copy and the factor's pattern copy; CG's 6 vectors, flexible
         // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7; per node the residual's
         // positions, loads, linearisation point, direction and load change, and the
-        // predictor's four equilibria and extrapolation; the factor's analysis.
+        // predictor's four equilibria and extrapolation; per twine the load Jacobian's 3×3
+        // block; the factor's analysis.
         let warm_rest = bytes(&[
             (entries, 3 * WORD),
             (unknowns, (6 + 43 + 7) * WORD),
             (n, 10 * VECTOR),
+            (t, 9 * WORD),
         ])
         .saturating_add(factor_analysis);
         let warm = warm_rest.saturating_add(factor_minimum / 2);

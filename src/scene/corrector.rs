@@ -163,7 +163,8 @@ impl FactoredSystem for Equilibrium<'_> {
         self.energy.hessian_values(z, &mut self.linear.hessian);
         self.energy.set_slack_scale(scale);
         if self.follows {
-            self.load_jacobian.linearise(self.energy, z);
+            self.load_jacobian
+                .linearise(self.energy, self.loads, self.geometry, self.inputs, z);
         }
     }
 

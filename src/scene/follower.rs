@@ -142,7 +142,8 @@ impl NonlinearSystem for Equilibrium<'_> {
         self.energy.hessian_values(z, &mut w.exact_hessian);
         self.energy.set_slack_scale(scale);
         self.energy.hessian_values(z, &mut w.hessian);
-        self.load_jacobian.linearise(self.energy, z);
+        self.load_jacobian
+            .linearise(self.energy, self.loads, self.geometry, self.inputs, z);
         // Pseudo-time term σ D with D = I: σ in N/m, against the net's softest (sideways,
         // ~T/L) stiffness; the diagonal would be the axial k1/l0, far too stiff a scale.
         w.scaling.clear();

@@ -5,7 +5,7 @@ use super::config::CatchSettings;
 use super::geometry::NetGeometry;
 use super::{Inputs, SceneError};
 use crate::model::{CatchRegion, LoadModel, TotalEnergy};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The Jacobian `∂f/∂x` of the loads that follow the net at a linearisation point, applied on
 /// an energy's unknowns (`Pᵀ (∂f/∂x) P v`, `P` the map from unknowns to node displacements),
@@ -13,6 +13,9 @@ use nalgebra::Vector3;
 pub(crate) struct LoadJacobian {
     /// Positions of the linearisation point, m per node.
     at: Vec<Vector3<f64>>,
+    /// The flow loads' twine blocks there (`LoadModel::twine_jacobians`): computed once per
+    /// linearisation, applied at every Krylov product.
+    blocks: Vec<Matrix3<f64>>,
     direction: Vec<Vector3<f64>>,
     change: Vec<Vector3<f64>>,
 }
@@ -22,14 +25,25 @@ impl LoadJacobian {
     pub fn new(nodes: usize) -> Self {
         LoadJacobian {
             at: Vec::with_capacity(nodes),
+            blocks: Vec::new(),
             direction: vec![Vector3::zeros(); nodes],
             change: vec![Vector3::zeros(); nodes],
         }
     }
 
-    /// Linearises at the displacements `z` of `energy`'s unknowns.
-    pub fn linearise(&mut self, energy: &TotalEnergy, z: &[f64]) {
+    /// Linearises at the displacements `z` of `energy`'s unknowns, for the loads of `inputs`.
+    pub fn linearise(
+        &mut self,
+        energy: &TotalEnergy,
+        loads: &SceneLoads,
+        geometry: &NetGeometry,
+        inputs: &Inputs,
+        z: &[f64],
+    ) {
         energy.positions(z, &mut self.at);
+        loads
+            .model
+            .twine_jacobians(geometry.net(), &self.at, inputs.flow, &mut self.blocks);
     }
 
     /// `out −= Pᵀ (∂f/∂x) P v` at the point of the last [`LoadJacobian::linearise`], for the
@@ -48,10 +62,11 @@ impl LoadJacobian {
             .for_each(|d| *d = Vector3::zeros());
         self.change.iter_mut().for_each(|d| *d = Vector3::zeros());
         energy.scatter(v, &mut self.direction);
-        let result = loads.add_jacobian_product(
+        let result = loads.add_linearised_product(
             geometry,
             &self.at,
             inputs,
+            &self.blocks,
             &self.direction,
             &mut self.change,
         );
@@ -180,6 +195,35 @@ impl SceneLoads {
         let net = geometry.net();
         self.model
             .add_motion_product(net, positions, inputs.flow, v, fixed_move, out);
+        self.add_catch_product(geometry, positions, inputs, v, fixed_move, out)
+    }
+
+    /// [`SceneLoads::add_jacobian_product`] with the flow loads' twine blocks computed at
+    /// `positions` beforehand (`LoadModel::twine_jacobians`): the same bits.
+    pub fn add_linearised_product(
+        &mut self,
+        geometry: &NetGeometry,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+        blocks: &[Matrix3<f64>],
+        v: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) -> Result<(), SceneError> {
+        LoadModel::add_linearised_product(geometry.net(), blocks, v, out);
+        self.add_catch_product(geometry, positions, inputs, v, false, out)
+    }
+
+    /// The catch pressure's part of [`SceneLoads::add_motion_product`].
+    fn add_catch_product(
+        &mut self,
+        geometry: &NetGeometry,
+        positions: &[Vector3<f64>],
+        inputs: &Inputs,
+        v: &[Vector3<f64>],
+        fixed_move: bool,
+        out: &mut [Vector3<f64>],
+    ) -> Result<(), SceneError> {
+        let net = geometry.net();
         let pressure = self.catch_pressure(inputs);
         if pressure > 0.0 {
             if let Some(region) = self.region(geometry, inputs.blocked_meshes)? {
