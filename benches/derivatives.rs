@@ -3,8 +3,9 @@
 //! equilibrium, takes one warm step (+5 % flow, or a 2 % narrower opening), then asks
 //! `Scene::output_change` for the five directions (flow.x, flow.y, flow.z, opening.a,
 //! opening.b) — what `fmi2GetDirectionalDerivative` calls, one known input per call. The first
-//! direction after a step pays the factorisation of the new equilibrium; the others reuse it
-//! and pay their own Krylov products (each a pair of triangular solves with the kept factor).
+//! call after a step pays the factorisation of the new equilibrium and one lockstep Krylov
+//! solve for the tangents of all six inputs (each pass of triangular solves serving every
+//! column), and keeps the matrix `d outputs / d inputs`; the others are products with it.
 //!
 //! `cargo bench --bench derivatives` (CODEND_BENCH_QUICK=1: the 50×26 net only, 3 runs).
 //! Writes target/bench/derivatives.md for BENCHMARKS.md.
@@ -41,6 +42,46 @@ struct Timing {
     first: f64,
     each_further: f64,
     all_five: f64,
+    /// Per step of [`LOOP_STEPS`] towing steps, stepping alone and stepping with the five
+    /// derivative calls after each step.
+    loop_step: f64,
+    loop_step_and_five: f64,
+}
+
+/// Steps of the loop measurement: each turns the flow 0.2° in the horizontal plane, speeds it
+/// up 0.5 % and narrows the opening 0.1 % (issue 10's towing class: every input changing).
+const LOOP_STEPS: usize = 10;
+
+fn towing_step(p: Inputs) -> Inputs {
+    let turn = 0.2_f64.to_radians();
+    let (c, s) = (turn.cos(), turn.sin());
+    let mut q = p;
+    q.flow.x = 1.005 * (c * p.flow.x - s * p.flow.y);
+    q.flow.y = 1.005 * (s * p.flow.x + c * p.flow.y);
+    q.opening_a *= 0.999;
+    q
+}
+
+/// Median wall time per step of `LOOP_STEPS` steps from `cold`, with the five derivative
+/// calls after each step when `derivatives` (the step and the calls timed together).
+fn loop_time(scene: &mut Scene, cold: &codend::scene::SceneState, derivatives: bool) -> f64 {
+    scene.restore(cold).expect("restore");
+    let mut times = Vec::with_capacity(LOOP_STEPS);
+    for _ in 0..LOOP_STEPS {
+        let target = towing_step(scene.inputs());
+        let t = Instant::now();
+        scene.update(target).expect("towing step");
+        if derivatives {
+            for j in 0..5 {
+                let change = scene
+                    .output_change(&Sensitivities::unit(j))
+                    .expect("derivative");
+                std::hint::black_box(change);
+            }
+        }
+        times.push(t.elapsed().as_secs_f64());
+    }
+    common::median(times)
 }
 
 fn measure(case: &Case, runs: usize) -> Timing {
@@ -72,7 +113,14 @@ fn measure(case: &Case, runs: usize) -> Timing {
         further.extend_from_slice(&times[1..]);
         all.push(times.iter().sum());
     }
+    let (mut alone, mut with) = (vec![], vec![]);
+    for _ in 0..runs.min(3) {
+        alone.push(loop_time(&mut scene, &cold, false));
+        with.push(loop_time(&mut scene, &cold, true));
+    }
     Timing {
+        loop_step: common::median(alone),
+        loop_step_and_five: common::median(with),
         step: common::median(step),
         first: common::median(first),
         each_further: common::median(further),
@@ -100,9 +148,14 @@ fn main() {
          circle at 1 m/s, one warm step, then `Scene::output_change` (what \
          `fmi2GetDirectionalDerivative` calls) for flow.x, flow.y, flow.z, opening.a, opening.b \
          — the full 3×3 d drag / d flow and 3×2 d codend / d opening. Medians of {runs} runs. \
-         The first direction after a step factorises the new equilibrium; each further one \
-         reuses that factor and pays its Krylov products. Issue 11's target: all five in \
-         ≤ 10 ms on the paper net.\n",
+         The first call after a step factorises the new equilibrium and solves the tangents of \
+         all six inputs at once (one lockstep Krylov solve; flow.z on the mirror-reversed half \
+         with its own factor) and keeps the matrix; each further call is a product with it. \
+         Issue 11's target: all five in ≤ 10 ms on the paper net. The towing loop: {LOOP_STEPS} \
+         steps from the same cold equilibrium, each turning the flow 0.2° in the horizontal \
+         plane, 0.5 % faster, the opening 0.1 % narrower; median time per step stepping alone, \
+         and stepping with the five calls after each step (the factorisation the derivatives \
+         form at each equilibrium is the next step's preconditioner). Medians of up to 3 loops.\n",
         if quick {
             " (quick mode: 50×26 net only)"
         } else {
@@ -111,9 +164,10 @@ fn main() {
     );
     let _ = writeln!(
         md,
-        "| net | loads | step | step time | first direction | each further direction | all five |"
+        "| net | loads | step | step time | first direction | each further direction | all five \
+         | towing loop: step | towing loop: step + all five |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for (net_label, net) in nets {
         for (loads_label, loads) in [
             ("paper (dead)", LoadModel::paper()),
@@ -133,13 +187,15 @@ fn main() {
                 eprintln!("== {net_label}, {}, {}", case.label, case.step_label);
                 let t = measure(&case, runs);
                 let row = format!(
-                    "| {net_label} | {} | {} | {} | {} | {} | {} |",
+                    "| {net_label} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     case.label,
                     case.step_label,
                     common::duration(t.step),
                     common::duration(t.first),
                     common::duration(t.each_further),
-                    common::duration(t.all_five)
+                    common::duration(t.all_five),
+                    common::duration(t.loop_step),
+                    common::duration(t.loop_step_and_five)
                 );
                 eprintln!("{row}");
                 let _ = writeln!(md, "{row}");

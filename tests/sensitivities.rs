@@ -3,7 +3,8 @@
 //! Morison drag and the catch, axial and yawed flows, every mesh family with mesh-opening
 //! stiffness; and the identities a wrong derivative
 //! cannot satisfy: the symmetry of the axisymmetric circle, and the U² law of the dead-load
-//! drag.
+//! drag. The six columns' lockstep solve against each direction solved alone, and the same
+//! bits after a restore.
 
 use codend::model::LoadModel;
 use codend::net::{CodendSpec, MeshType, Opening};
@@ -215,4 +216,98 @@ fn the_dead_load_drag_grows_as_the_square_of_the_speed() {
         change.opening_force.x,
         2.0 * drag / 0.9
     );
+}
+
+/// The six columns solved in one lockstep GMRES (`Scene::sensitivities`) against each
+/// direction's tangent solved alone (`Scene::tangent`: CG under dead loads, GMRES under loads
+/// that follow the net, each to its own stopping point): the cod-end rows agree.
+#[test]
+fn the_lockstep_tangents_agree_with_one_direction_at_a_time() {
+    let cases = [
+        (
+            "dead loads, axial flow (symmetric half)",
+            LoadModel::paper(),
+            [1.0, 0.0, 0.0],
+            0.0,
+        ),
+        (
+            "Morison, yawed across the plane (whole net)",
+            LoadModel::morison(),
+            [1.0, 0.04, 0.03],
+            0.0,
+        ),
+        (
+            "Morison and catch, in the plane (symmetric half)",
+            LoadModel::morison(),
+            [1.0, 0.05, 0.0],
+            2.5,
+        ),
+    ];
+    for (name, loads, flow, catch) in cases {
+        let c = config(Opening::Ellipse { a: 0.4, b: 0.37 }, loads, catch, flow);
+        let mut scene = Scene::new(&c, None).expect("solves");
+        let s = scene.sensitivities().expect("sensitivities");
+        let codend = scene.outputs().codend;
+        let node = scene
+            .positions()
+            .iter()
+            .position(|p| *p == codend)
+            .expect("the cod-end is a knot");
+        for j in 0..6 {
+            let alone = scene.tangent(&Sensitivities::unit(j)).expect("tangent")[node];
+            let block = Vector3::new(s.matrix[0][j], s.matrix[1][j], s.matrix[2][j]);
+            let scale = alone.norm().max(block.norm());
+            // Both solves stop at a relative residual of 1e-12; the error of the tangent is
+            // that over the Jacobian's conditioning (~1e4 here between stiff twines and soft
+            // modes): 1e-7 of the column's scale, or 1e-12 m per unit input when the column
+            // vanishes (a mirror plane's cross terms).
+            let error = (alone - block).norm();
+            eprintln!("{name}: column {j}: |dx| {scale:.3e}, difference {error:.3e}");
+            assert!(
+                error <= 1e-7 * scale + 1e-12,
+                "{name}: d codend / d {}: {block:?} in the block, {alone:?} alone",
+                Sensitivities::INPUTS[j]
+            );
+        }
+    }
+}
+
+/// The derivatives are a function of the equilibrium alone: after other steps (whose
+/// factorisations the scene keeps) and a restore, the same matrix bit for bit; a combined
+/// direction's derivative is the tangent of that direction.
+#[test]
+fn a_restored_equilibrium_gives_the_same_derivatives_bit_for_bit() {
+    for (loads, flow) in [
+        (LoadModel::paper(), [1.0, 0.05, 0.0]),
+        (LoadModel::morison(), [1.0, 0.04, 0.03]),
+    ] {
+        let c = config(Opening::Ellipse { a: 0.4, b: 0.35 }, loads, 0.0, flow);
+        let mut scene = Scene::new(&c, None).expect("solves");
+        let state = scene.state().clone();
+        let first = scene.sensitivities().expect("sensitivities");
+        let mut on = scene.inputs();
+        on.flow.x *= 1.1;
+        on.opening_a *= 0.97;
+        scene.update(on).expect("step");
+        let elsewhere = scene.sensitivities().expect("sensitivities");
+        assert_ne!(elsewhere, first);
+        scene.restore(&state).unwrap();
+        assert_eq!(scene.sensitivities().expect("sensitivities"), first);
+        // A combined direction, against its tangent solved alone.
+        let d = Inputs {
+            flow: Vector3::new(0.5, -0.25, 0.125),
+            opening_a: 0.01,
+            opening_b: -0.02,
+            blocked_meshes: 0.0,
+        };
+        let change = scene.output_change(&d).expect("derivative").codend;
+        let codend = scene.outputs().codend;
+        let node = scene.positions().iter().position(|p| *p == codend).unwrap();
+        let alone = scene.tangent(&d).expect("tangent")[node];
+        // As in the test above: both solves' relative residual 1e-12 over a conditioning ~1e4.
+        assert!(
+            (change - alone).norm() <= 1e-7 * alone.norm(),
+            "{change:?} vs {alone:?}"
+        );
+    }
 }

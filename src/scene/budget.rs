@@ -268,7 +268,8 @@ impl MemoryEstimate {
         // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7; per node the residual's
         // positions, loads, linearisation point, direction and load change, and the
         // predictor's four equilibria and extrapolation; per twine the load Jacobian's 3×3
-        // block; the factor's analysis.
+        // block; the factor's analysis. (The sensitivities' block workspace is checked when
+        // it is built, `Scene::tangents_of_half`.)
         let warm_rest = bytes(&[
             (entries, 3 * WORD),
             (unknowns, (6 + 43 + 7) * WORD),
@@ -330,7 +331,31 @@ impl MemoryEstimate {
             (1, follower),
             (1, warm),
             (1, built.mirror_fold.unwrap_or(0) as u64),
+            (1, built.derivative_blocks),
         ])
+    }
+
+    /// Refuses `what`, a workspace of `needed` bytes built on demand, when the scene as it is
+    /// (`built`) leaves less than that of `limit` bytes.
+    pub(crate) fn room_for(
+        &self,
+        what: &str,
+        needed: u64,
+        limit: u64,
+        built: Workspaces,
+    ) -> Result<(), SceneError> {
+        let left = limit.saturating_sub(self.in_use(built));
+        if needed <= left {
+            return Ok(());
+        }
+        Err(SceneError::Memory(MemoryError {
+            what: what.to_string(),
+            needed_bytes: needed,
+            limit_bytes: limit,
+            at_least: false,
+            left_bytes: Some(left),
+            detail: "the rest of the scene and its solver workspaces leave less than that".into(),
+        }))
     }
 
     /// Bytes left of `limit` for Newton's workspace (its own part of the estimate included),
@@ -434,6 +459,8 @@ pub struct Workspaces {
     pub warm_factor: Option<usize>,
     /// The energy's reduction to its mirror-symmetric unknowns (`scene/symmetry.rs`).
     pub mirror_fold: Option<usize>,
+    /// The sensitivities' lockstep Krylov workspaces (`scene/tangent.rs`), bytes (0: none).
+    pub derivative_blocks: u64,
 }
 
 fn to_usize(bytes: u64) -> usize {
@@ -521,6 +548,10 @@ impl Scene {
                 .filter_map(|w| w.as_ref().map(|w| w.factor_bytes()))
                 .reduce(usize::saturating_add),
             mirror_fold: self.energy.is_folded().then(|| self.energy.fold_bytes()),
+            derivative_blocks: [&self.warm, &self.warm_odd]
+                .iter()
+                .filter_map(|w| w.as_ref()?.block.as_ref().map(|b| b.bytes()))
+                .fold(0, u64::saturating_add),
         }
     }
 

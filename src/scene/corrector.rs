@@ -13,7 +13,9 @@ use super::geometry::NetGeometry;
 use super::loads::{LoadJacobian, SceneLoads};
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
-use crate::solver::{Corrector, FactoredSystem, Precision, ShiftSchedule, SparseCholesky};
+use crate::solver::{
+    BlockGmres, BlockOperator, Corrector, FactoredSystem, Precision, ShiftSchedule, SparseCholesky,
+};
 use nalgebra::Vector3;
 
 /// What the memory messages call this workspace.
@@ -27,6 +29,9 @@ const MAX_SHIFT: f64 = 1e-2;
 pub(crate) struct WarmStep {
     pub corrector: Corrector,
     pub linear: LinearPart,
+    /// The lockstep Krylov workspace of the sensitivities (`tangent.rs`), built at their
+    /// first request.
+    pub block: Option<BlockGmres>,
 }
 
 /// The Jacobian at the linearisation point and the kept factorisation.
@@ -63,6 +68,7 @@ impl WarmStep {
                 shift: 0.0,
                 equilibrium: None,
             },
+            block: None,
         })
     }
 
@@ -219,6 +225,18 @@ impl FactoredSystem for Equilibrium<'_> {
 
     fn precondition(&mut self, v: &mut [f64]) {
         self.linear.factor.solve_in_place(v);
+    }
+}
+
+/// The tangents' lockstep solves: the Jacobian column by column, the kept factor applied to
+/// all columns in one pass.
+impl BlockOperator for Equilibrium<'_> {
+    fn apply(&mut self, v: &[f64], out: &mut [f64]) {
+        self.jacobian_product(v, out)
+    }
+
+    fn precondition_columns(&mut self, v: &mut [f64], columns: usize) {
+        self.linear.factor.solve_columns_in_place(v, columns);
     }
 }
 

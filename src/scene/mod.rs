@@ -86,6 +86,10 @@ pub struct Scene {
     /// Counts the equilibria the scene has held (each commit and restore is a new one): what a
     /// factorisation formed at an equilibrium is tagged with (`tangent.rs`).
     epoch: u64,
+    /// The derivatives of the outputs at the equilibrium of the epoch they carry
+    /// (`sensitivity.rs`): every directional derivative of one equilibrium after the first is
+    /// a product with them.
+    sensitivities: Option<(u64, Box<Sensitivities>)>,
     /// Tolerance of the solve in progress, N (`Scene::step_tolerance`).
     tolerance: f64,
     /// Iterations left to the sub-step in progress (`solver.max_iterations` for corrector and
@@ -218,6 +222,7 @@ impl Scene {
             predicted: Vec::with_capacity(n),
             tangent_for_any_change: false,
             epoch: 0,
+            sensitivities: None,
             tolerance: config.solver.tolerance,
             iteration_budget: config.solver.max_iterations,
             stiffness: config.law.k[0]

@@ -1,12 +1,16 @@
 //! Derivatives of the outputs with respect to the inputs at the current equilibrium: the
-//! tangent `dx = (dx/dp) dp` (`tangent.rs`), then each output's own first-order change in
-//! `dx` and in the loads `df = (∂f/∂x) dx + (∂f/∂p) dp`. For the FMU's
-//! `fmi2GetDirectionalDerivative` and `codend solve --sensitivities`.
+//! tangents `dx = (dx/dp) dp` of the six inputs in one lockstep solve (`tangent.rs`), then
+//! each output's own first-order change in `dx` and in the loads
+//! `df = (∂f/∂x) dx + (∂f/∂p) dp`: the matrix `d outputs / d inputs`, kept with the epoch of
+//! its equilibrium, so that every directional derivative of one equilibrium after the first
+//! is a product with it. For the FMU's `fmi2GetDirectionalDerivative` and
+//! `codend solve --sensitivities`.
 //!
 //! The maxima (stretch, tension, length, radius) are differentiated through the twine or knot
 //! that is the maximum now; where two tie the maximum has no derivative and this is one of its
 //! one-sided ones.
 
+use super::tangent::TANGENT_RTOL;
 use super::{Inputs, Scene, SceneError};
 use crate::model::SummaryChange;
 use nalgebra::Vector3;
@@ -90,39 +94,102 @@ impl Sensitivities {
     }
 }
 
+impl Sensitivities {
+    /// `matrix × change`: the first-order change of the outputs when the inputs change by
+    /// `change` (every derivative here is linear in the input change; the catch's is the
+    /// one-sided derivative of growing catch, whatever the sign).
+    pub fn times(&self, change: &Inputs) -> OutputChange {
+        let d = [
+            change.flow.x,
+            change.flow.y,
+            change.flow.z,
+            change.opening_a,
+            change.opening_b,
+            change.blocked_meshes,
+        ];
+        let v: [f64; 12] = std::array::from_fn(|i| {
+            // Only the inputs that change: a zero entry adds nothing, not even a NaN's 0·∞.
+            (0..6)
+                .filter(|&j| d[j] != 0.0)
+                .map(|j| self.matrix[i][j] * d[j])
+                .sum()
+        });
+        OutputChange {
+            codend: Vector3::new(v[0], v[1], v[2]),
+            opening_force: Vector3::new(v[3], v[4], v[5]),
+            max_stretch: v[6],
+            max_tension: v[7],
+            length: v[8],
+            max_radius: v[9],
+            catch_front_radius: v[10],
+            energy: v[11],
+        }
+    }
+}
+
 impl Scene {
     /// The first-order change of the outputs at the current equilibrium when the inputs change
-    /// by `change` (a difference of inputs).
+    /// by `change` (a difference of inputs): [`Scene::sensitivities`] times `change`. The first
+    /// call at an equilibrium computes the whole matrix; the further ones are products.
     pub fn output_change(&mut self, change: &Inputs) -> Result<OutputChange, SceneError> {
-        let dx = self.tangent(change)?;
-        let positions = std::mem::take(&mut self.state.positions);
-        let result = self.output_change_along(&positions, change, &dx);
-        self.state.positions = positions;
+        Ok(self.sensitivities_ref()?.times(change))
+    }
+
+    /// The whole matrix `d outputs / d inputs` at the current equilibrium: the tangents of the
+    /// six inputs in one lockstep solve (two on a symmetric half: flow.z on the reversed
+    /// half), then each output's change along each. Kept until the equilibrium changes.
+    pub fn sensitivities(&mut self) -> Result<Sensitivities, SceneError> {
+        Ok(self.sensitivities_ref()?.clone())
+    }
+
+    fn sensitivities_ref(&mut self) -> Result<&Sensitivities, SceneError> {
+        if !self.state.converged {
+            return Err(SceneError::Config(
+                "no equilibrium to differentiate: the scene holds an unsolved configuration".into(),
+            ));
+        }
+        let epoch = self.epoch;
+        if !matches!(&self.sensitivities, Some((e, _)) if *e == epoch) {
+            self.sensitivities = None;
+            let matrix = self.compute_sensitivities()?;
+            self.sensitivities = Some((epoch, Box::new(matrix)));
+        }
+        Ok(&self.sensitivities.as_ref().expect("set above").1)
+    }
+
+    fn compute_sensitivities(&mut self) -> Result<Sensitivities, SceneError> {
+        let units: Vec<Inputs> = (0..6).map(Sensitivities::unit).collect();
+        let (inputs, x) = (self.state.inputs, std::mem::take(&mut self.state.positions));
+        // On the symmetric half when the equilibrium keeps the mirror, as `Scene::tangent`.
+        self.choose_reduction(&inputs, &x);
+        let tangents = self.tangents_at(&x, &inputs, &units, TANGENT_RTOL);
+        let result = tangents.and_then(|tangents| {
+            let mut loads = vec![Vector3::zeros(); x.len()];
+            self.loads.at(&self.geometry, &x, &inputs, &mut loads)?;
+            let mut matrix = [[0.0; 6]; 12];
+            for (j, (unit, dx)) in units.iter().zip(&tangents).enumerate() {
+                let column = self.output_change_along(&x, &loads, unit, dx)?.values();
+                for (row, v) in matrix.iter_mut().zip(column) {
+                    row[j] = v;
+                }
+            }
+            Ok(Sensitivities { matrix })
+        });
+        self.state.positions = x;
         result
     }
 
-    /// The whole matrix `d outputs / d inputs` (six tangent solves).
-    pub fn sensitivities(&mut self) -> Result<Sensitivities, SceneError> {
-        let mut matrix = [[0.0; 6]; 12];
-        for j in 0..6 {
-            let column = self.output_change(&Sensitivities::unit(j))?.values();
-            for (row, v) in matrix.iter_mut().zip(column) {
-                row[j] = v;
-            }
-        }
-        Ok(Sensitivities { matrix })
-    }
-
+    /// The outputs' change along the tangent `dx` of `change` at the equilibrium `x` of the
+    /// current inputs, whose loads are `loads` (N per node).
     fn output_change_along(
         &mut self,
         x: &[Vector3<f64>],
+        loads: &[Vector3<f64>],
         change: &Inputs,
         dx: &[Vector3<f64>],
     ) -> Result<OutputChange, SceneError> {
         let inputs = self.state.inputs;
         let n = x.len();
-        let mut loads = vec![Vector3::zeros(); n];
-        self.loads.at(&self.geometry, x, &inputs, &mut loads)?;
         let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
         let (_, dradial) = self
             .geometry
@@ -144,7 +211,7 @@ impl Scene {
             self.energy.law(),
             self.energy.bending(),
             x,
-            &loads,
+            loads,
             dx,
             &dloads,
         );

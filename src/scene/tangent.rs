@@ -8,19 +8,32 @@
 //! where `∂R/∂X dX` is the elastic and load coupling of the free knots to the moving opening
 //! (`H_el,fX − ∂f/∂X`), and `∂f/∂p` the direct change of the loads with the flow, the lift
 //! directions (which follow the opening's shape) and the catch. One Krylov solve with the
-//! warm steps' kept factorisation as preconditioner per direction; no finite differences.
+//! warm steps' kept factorisation as preconditioner per direction (`Scene::tangent`), or one
+//! lockstep solve for up to six directions (`Scene::tangents_at`, the sensitivities), each
+//! pass over a factorisation of the equilibrium serving all of them; no finite differences.
 
+use super::budget::limit_bytes;
 use super::corrector::Equilibrium;
 use super::{Inputs, Scene, SceneError};
 use crate::model::Parity;
+use crate::solver::{BlockGmres, FactoredSystem, MAX_COLUMNS};
 use nalgebra::Vector3;
 
 /// Relative accuracy (2-norm) of the tangent's linear solve, near double precision: outputs
 /// read through the stiff twines (tension, stretch) multiply an error of `dx` by k1/l0.
-const TANGENT_RTOL: f64 = 1e-12;
+pub(super) const TANGENT_RTOL: f64 = 1e-12;
 
-/// Krylov products at most per tangent solve.
+/// Krylov products at most per tangent solve (per column of a block).
 const TANGENT_PRODUCTS: usize = 200;
+
+/// Krylov vectors per cycle of the block tangent solves (the warm steps' GMRES keeps 20):
+/// with a factor of the equilibrium itself they converge in a handful of products under dead
+/// loads, about a dozen under Morison drag. The workspace is `2·20 + 2` vectors of the
+/// unknowns per column, checked against the memory limit when it is built.
+pub(super) const BLOCK_RESTART: usize = 20;
+
+/// What the memory messages call the block solves' workspace.
+const BLOCK_WORKSPACE: &str = "the sensitivities' Krylov workspace (the tangents at once)";
 
 impl Scene {
     /// `dx = (dx/dp) change`: the first-order motion of every node (m; fixed ones on the
@@ -68,14 +81,7 @@ impl Scene {
         if !(self.energy.is_folded() && change.flow.z != 0.0) {
             return self.tangent_of_half(x, inputs, change, rtol);
         }
-        let kept = Inputs {
-            flow: Vector3::new(change.flow.x, change.flow.y, 0.0),
-            ..*change
-        };
-        let across = Inputs {
-            flow: Vector3::new(0.0, 0.0, change.flow.z),
-            ..Inputs::no_change()
-        };
+        let (kept, across) = mirror_parts(change);
         let mut dx = if kept == Inputs::no_change() {
             vec![Vector3::zeros(); x.len()]
         } else {
@@ -101,37 +107,7 @@ impl Scene {
         change: &Inputs,
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
-        let n = x.len();
-        let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
-        let (motion, dradial) = self
-            .geometry
-            .opening_motion(change.opening_a, change.opening_b);
-        // dx = lift + δ: the lift carries the opening's motion smoothly into the net (the
-        // fixed knots' motion exactly), so that δ answers soft forces only; solving for the
-        // whole dx against the stiff pull of the moved first twines would need a relative
-        // accuracy below what the soft modes can be resolved to.
-        let mut lift = self
-            .geometry
-            .opening_extension(x, change.opening_a, change.opening_b);
-        for ((l, m), &fixed) in lift.iter_mut().zip(&motion).zip(&self.geometry.net().fixed) {
-            if fixed {
-                *l = *m;
-            }
-        }
-        // b = −(H_el − ∂f/∂x) lift + ∂f/∂p dp, per node (free rows).
-        let mut stiff = vec![Vector3::zeros(); n];
-        self.energy.add_stiffness_product(x, &lift, &mut stiff);
-        let mut b: Vec<Vector3<f64>> = stiff.iter().map(|f| -f).collect();
-        self.loads
-            .add_motion_product(&self.geometry, x, inputs, &lift, true, &mut b)?;
-        self.loads.add_input_derivative(
-            &self.geometry,
-            x,
-            inputs,
-            change,
-            moves_opening.then_some(&dradial[..]),
-            &mut b,
-        )?;
+        let (lift, b) = self.tangent_rhs(x, inputs, change)?;
         self.ensure_warm_step()?;
         let warm = self.warm.as_mut().expect("built above");
         // Preconditioned by a factorisation of this equilibrium itself (formed now unless the
@@ -168,19 +144,199 @@ impl Scene {
         }
         match solved {
             Ok((true, _, _)) => {}
-            Ok((false, products, _)) => {
-                return Err(SceneError::Config(format!(
-                    "the tangent's linear solve did not converge in {products} Krylov products"
-                )))
-            }
+            Ok((false, products, _)) => return Err(unconverged(products)),
             Err(e) => return Err(SceneError::Config(format!("tangent: {e}"))),
         }
-        let mut delta = vec![Vector3::zeros(); n];
-        self.energy.scatter(&dz, &mut delta);
-        let mut dx = lift;
-        for (d, e) in dx.iter_mut().zip(&delta) {
-            *d += e;
+        Ok(self.add_scattered(lift, &dz))
+    }
+
+    /// The tangents for several `changes` at once, at the current equilibrium's reduction
+    /// (a symmetric half when the energy is folded: each change's flow.z is then solved on
+    /// the reversed half and added, as in [`Scene::tangent_at`]), to relative accuracy
+    /// `rtol`. One lockstep Krylov solve per half for all changes (`solver::BlockGmres`).
+    pub(super) fn tangents_at(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+        changes: &[Inputs],
+        rtol: f64,
+    ) -> Result<Vec<Vec<Vector3<f64>>>, SceneError> {
+        if !self.energy.is_folded() {
+            return self.tangents_of_half(x, inputs, changes, rtol);
+        }
+        let (kept, across): (Vec<Inputs>, Vec<Inputs>) = changes.iter().map(mirror_parts).unzip();
+        let mut dx = self.tangents_of_half(x, inputs, &kept, rtol)?;
+        if across.iter().any(|c| *c != Inputs::no_change()) {
+            std::mem::swap(&mut self.warm, &mut self.warm_odd);
+            self.energy.set_parity(Parity::Odd);
+            let reversed = self.tangents_of_half(x, inputs, &across, rtol);
+            self.energy.set_parity(Parity::Even);
+            std::mem::swap(&mut self.warm, &mut self.warm_odd);
+            for (d, r) in dx.iter_mut().zip(reversed?) {
+                for (di, ri) in d.iter_mut().zip(&r) {
+                    *di += ri;
+                }
+            }
         }
         Ok(dx)
     }
+
+    /// The tangents for several `changes` (at most [`MAX_COLUMNS`]) on the unknowns as the
+    /// energy has them, in one lockstep Krylov solve (`solver::BlockGmres`) preconditioned by
+    /// a factorisation of this equilibrium (formed now unless the kept one is): each factor
+    /// pass serves every column still running. Changes that are no change cost nothing and
+    /// give zero. Like [`Scene::tangent`], a function of the equilibrium alone: the same bits
+    /// after a state is restored, whatever steps came before.
+    fn tangents_of_half(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+        changes: &[Inputs],
+        rtol: f64,
+    ) -> Result<Vec<Vec<Vector3<f64>>>, SceneError> {
+        assert!(changes.len() <= MAX_COLUMNS, "{} changes", changes.len());
+        let dim = self.energy.dim();
+        let n = x.len();
+        let wanted: Vec<usize> = (0..changes.len())
+            .filter(|&j| changes[j] != Inputs::no_change())
+            .collect();
+        if wanted.is_empty() {
+            return Ok(vec![vec![Vector3::zeros(); n]; changes.len()]);
+        }
+        self.ensure_warm_step()?;
+        let columns = wanted.len();
+        let new_block = self
+            .warm
+            .as_ref()
+            .is_some_and(|w| w.block.as_ref().is_none_or(|b| b.columns() < columns));
+        // This call's columns (right-hand sides and solutions of the unknowns, lifts and
+        // tangents of the nodes), and the lockstep workspace if it is built now.
+        let mut needed = (changes.len() * (2 * dim + 6 * n) * std::mem::size_of::<f64>()) as u64;
+        if new_block {
+            needed = needed.saturating_add(BlockGmres::bytes_for(dim, columns, BLOCK_RESTART));
+        }
+        let limit = limit_bytes(self.settings.memory_limit_mb);
+        self.memory
+            .room_for(BLOCK_WORKSPACE, needed, limit, self.workspaces())?;
+        let mut lifts = Vec::with_capacity(columns);
+        let mut rhs = vec![0.0; dim * columns];
+        for (&j, column) in wanted.iter().zip(rhs.chunks_mut(dim.max(1))) {
+            let (lift, b) = self.tangent_rhs(x, inputs, &changes[j])?;
+            self.energy.gather(&b, 1.0, column);
+            lifts.push(lift);
+        }
+        let mut dx = vec![vec![Vector3::zeros(); n]; changes.len()];
+        self.energy.set_reference(x);
+        let epoch = self.epoch;
+        let warm = self.warm.as_mut().expect("built above");
+        if warm.linear.equilibrium != Some(epoch) {
+            // Not even the shift of earlier factorisations carries over.
+            warm.forget_factorisation();
+        }
+        if new_block {
+            // Sized for the columns asked (the reversed half of a folded scene has one).
+            warm.block = None;
+            warm.block = Some(BlockGmres::new(dim, columns, BLOCK_RESTART));
+        }
+        let block = warm.block.as_mut().expect("built above");
+        let mut dz = vec![0.0; rhs.len()];
+        let mut system = Equilibrium::new(
+            &mut self.energy,
+            &mut self.loads,
+            &self.geometry,
+            inputs,
+            &mut warm.linear,
+        );
+        let zero = vec![0.0; dim];
+        system.linearise(&zero, 0.0);
+        if !system.factorised() {
+            system
+                .refactorise()
+                .map_err(|e| SceneError::Config(format!("tangent: {e}")))?;
+            system.linear.equilibrium = Some(epoch);
+        }
+        let report = block.solve(&mut system, &rhs, &mut dz, rtol, TANGENT_PRODUCTS);
+        if let Some(e) = system.error.take() {
+            return Err(e);
+        }
+        if !report.converged {
+            return Err(unconverged(report.products));
+        }
+        for ((&j, lift), d) in wanted.iter().zip(lifts).zip(dz.chunks(dim.max(1))) {
+            dx[j] = self.add_scattered(lift, d);
+        }
+        Ok(dx)
+    }
+
+    /// The lift of `change` (the opening's motion carried smoothly into the net, the fixed
+    /// knots' exactly) and the right-hand side `b = −(H_el − ∂f/∂x) lift + ∂f/∂p dp` per node
+    /// (free rows) of the tangent's linear system for `δ = dx − lift`.
+    fn tangent_rhs(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+        change: &Inputs,
+    ) -> Result<(Vec<Vector3<f64>>, Vec<Vector3<f64>>), SceneError> {
+        let n = x.len();
+        let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
+        let (motion, dradial) = self
+            .geometry
+            .opening_motion(change.opening_a, change.opening_b);
+        // dx = lift + δ: the lift carries the opening's motion smoothly into the net (the
+        // fixed knots' motion exactly), so that δ answers soft forces only; solving for the
+        // whole dx against the stiff pull of the moved first twines would need a relative
+        // accuracy below what the soft modes can be resolved to.
+        let mut lift = self
+            .geometry
+            .opening_extension(x, change.opening_a, change.opening_b);
+        for ((l, m), &fixed) in lift.iter_mut().zip(&motion).zip(&self.geometry.net().fixed) {
+            if fixed {
+                *l = *m;
+            }
+        }
+        let mut stiff = vec![Vector3::zeros(); n];
+        self.energy.add_stiffness_product(x, &lift, &mut stiff);
+        let mut b: Vec<Vector3<f64>> = stiff.iter().map(|f| -f).collect();
+        self.loads
+            .add_motion_product(&self.geometry, x, inputs, &lift, true, &mut b)?;
+        self.loads.add_input_derivative(
+            &self.geometry,
+            x,
+            inputs,
+            change,
+            moves_opening.then_some(&dradial[..]),
+            &mut b,
+        )?;
+        Ok((lift, b))
+    }
+
+    /// `lift + δ` with `δ` scattered from the unknowns `dz`.
+    fn add_scattered(&self, mut lift: Vec<Vector3<f64>>, dz: &[f64]) -> Vec<Vector3<f64>> {
+        let mut delta = vec![Vector3::zeros(); lift.len()];
+        self.energy.scatter(dz, &mut delta);
+        for (d, e) in lift.iter_mut().zip(&delta) {
+            *d += e;
+        }
+        lift
+    }
+}
+
+/// A change split into its part that keeps the mirror in z = 0 (all but the flow across the
+/// plane) and the flow across it.
+fn mirror_parts(change: &Inputs) -> (Inputs, Inputs) {
+    let kept = Inputs {
+        flow: Vector3::new(change.flow.x, change.flow.y, 0.0),
+        ..*change
+    };
+    let across = Inputs {
+        flow: Vector3::new(0.0, 0.0, change.flow.z),
+        ..Inputs::no_change()
+    };
+    (kept, across)
+}
+
+fn unconverged(products: usize) -> SceneError {
+    SceneError::Config(format!(
+        "the tangent's linear solve did not converge in {products} Krylov products"
+    ))
 }

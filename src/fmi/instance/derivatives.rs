@@ -1,6 +1,8 @@
 //! `fmi2GetDirectionalDerivative`: `dvUnknown = (∂outputs/∂inputs) dvKnown` at the current
-//! equilibrium, by the implicit function theorem (`Scene::output_change`): one tangent solve
-//! for the combined direction of the known inputs, then each requested output's derivative.
+//! equilibrium, by the implicit function theorem (`Scene::output_change`): the first call at
+//! an equilibrium solves the tangents of all six inputs at once and keeps the matrix
+//! `d outputs / d inputs`; it and every further call at that equilibrium (a master asking one
+//! known input per call) are then a product of it with `dvKnown`.
 //!
 //! Unknowns: the outputs that are smooth functions of the inputs (`codend.*`, `drag.*`,
 //! `stretch.max`, `tension.max`, `net.length`, `net.maxRadius`, `catch.frontRadius`, `energy`;
