@@ -4,8 +4,12 @@
 //! `Scene::output_change` for the five directions (flow.x, flow.y, flow.z, opening.a,
 //! opening.b) — what `fmi2GetDirectionalDerivative` calls, one known input per call. The first
 //! call after a step pays the factorisation of the new equilibrium and one lockstep Krylov
-//! solve for the tangents of all six inputs (each pass of triangular solves serving every
-//! column), and keeps the matrix `d outputs / d inputs`; the others are products with it.
+//! solve for the tangents of its group of inputs (flow, opening, catch; each pass of
+//! triangular solves serving every column; on a mirror-folded scene flow.z is a group of its
+//! own, on the reversed half), and
+//! keeps the columns of `d outputs / d inputs`; the others are products with them. Also: the
+//! door-spread loop's two calls (opening.a, opening.b), and a towing loop of steps with and
+//! without the five calls.
 //!
 //! `cargo bench --bench derivatives` (CODEND_BENCH_QUICK=1: the 50×26 net only, 3 runs).
 //! Writes target/bench/derivatives.md for BENCHMARKS.md.
@@ -40,8 +44,13 @@ fn narrower(mut p: Inputs) -> Inputs {
 struct Timing {
     step: f64,
     first: f64,
-    each_further: f64,
+    /// The flow.z call (the reversed half's own group on a mirror-folded scene).
+    flow_z: f64,
+    /// The opening.a call (the opening's group: a and b).
+    opening_a: f64,
     all_five: f64,
+    /// The two calls d / d opening.a and d / d opening.b after a step.
+    opening_only: f64,
     /// Per step of [`LOOP_STEPS`] towing steps, stepping alone and stepping with the five
     /// derivative calls after each step.
     loop_step: f64,
@@ -95,6 +104,7 @@ fn measure(case: &Case, runs: usize) -> Timing {
     let cold = scene.state().clone();
     let target = (case.step)(scene.inputs());
     let (mut step, mut first, mut further, mut all) = (vec![], vec![], vec![], vec![]);
+    let (mut opening, mut across) = (vec![], vec![]);
     for _ in 0..runs {
         scene.restore(&cold).expect("restore");
         let t = Instant::now();
@@ -110,8 +120,20 @@ fn measure(case: &Case, runs: usize) -> Timing {
             std::hint::black_box(change);
         }
         first.push(times[0]);
-        further.extend_from_slice(&times[1..]);
+        across.push(times[2]);
+        further.push(times[3]);
         all.push(times.iter().sum());
+        // The door-spread loop's calls: d / d opening.a and d / d opening.b only.
+        scene.restore(&cold).expect("restore");
+        scene.update(target).expect("warm step");
+        let t = Instant::now();
+        for j in [3, 4] {
+            let change = scene
+                .output_change(&Sensitivities::unit(j))
+                .expect("derivative");
+            std::hint::black_box(change);
+        }
+        opening.push(t.elapsed().as_secs_f64());
     }
     let (mut alone, mut with) = (vec![], vec![]);
     for _ in 0..runs.min(3) {
@@ -123,7 +145,9 @@ fn measure(case: &Case, runs: usize) -> Timing {
         loop_step_and_five: common::median(with),
         step: common::median(step),
         first: common::median(first),
-        each_further: common::median(further),
+        flow_z: common::median(across),
+        opening_only: common::median(opening),
+        opening_a: common::median(further),
         all_five: common::median(all),
     }
 }
@@ -149,8 +173,12 @@ fn main() {
          `fmi2GetDirectionalDerivative` calls) for flow.x, flow.y, flow.z, opening.a, opening.b \
          — the full 3×3 d drag / d flow and 3×2 d codend / d opening. Medians of {runs} runs. \
          The first call after a step factorises the new equilibrium and solves the tangents of \
-         all six inputs at once (one lockstep Krylov solve; flow.z on the mirror-reversed half \
-         with its own factor) and keeps the matrix; each further call is a product with it. \
+         its group of inputs at once (one lockstep Krylov solve; flow.z on the mirror's \
+         reversed half with its own factor, at its first call) \
+         and keeps the columns; each further call of a solved group is a product with them \
+         (~0.2 µs: flow.y after flow.x, opening.b after opening.a). The groups: flow (x, y), \
+         opening (a, b), catch, and flow.z. \
+         `opening.a, opening.b only`: the two calls of the door-spread loop after a step. \
          Issue 11's target: all five in ≤ 10 ms on the paper net. The towing loop: {LOOP_STEPS} \
          steps from the same cold equilibrium, each turning the flow 0.2° in the horizontal \
          plane, 0.5 % faster, the opening 0.1 % narrower; median time per step stepping alone, \
@@ -164,10 +192,10 @@ fn main() {
     );
     let _ = writeln!(
         md,
-        "| net | loads | step | step time | first direction | each further direction | all five \
-         | towing loop: step | towing loop: step + all five |"
+        "| net | loads | step | step time | first call (flow.x) | flow.z call | opening.a call \
+         | all five | opening.a, opening.b only | towing loop: step | towing loop: step + all five |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for (net_label, net) in nets {
         for (loads_label, loads) in [
             ("paper (dead)", LoadModel::paper()),
@@ -187,13 +215,15 @@ fn main() {
                 eprintln!("== {net_label}, {}, {}", case.label, case.step_label);
                 let t = measure(&case, runs);
                 let row = format!(
-                    "| {net_label} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {net_label} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     case.label,
                     case.step_label,
                     common::duration(t.step),
                     common::duration(t.first),
-                    common::duration(t.each_further),
+                    common::duration(t.flow_z),
+                    common::duration(t.opening_a),
                     common::duration(t.all_five),
+                    common::duration(t.opening_only),
                     common::duration(t.loop_step),
                     common::duration(t.loop_step_and_five)
                 );

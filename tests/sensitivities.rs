@@ -273,8 +273,9 @@ fn the_lockstep_tangents_agree_with_one_direction_at_a_time() {
 }
 
 /// The derivatives are a function of the equilibrium alone: after other steps (whose
-/// factorisations the scene keeps) and a restore, the same matrix bit for bit; a combined
-/// direction's derivative is the tangent of that direction.
+/// factorisations the scene keeps) and a restore, the same matrix bit for bit, whichever
+/// columns are asked first; a combined direction's derivative is the tangent of that
+/// direction.
 #[test]
 fn a_restored_equilibrium_gives_the_same_derivatives_bit_for_bit() {
     for (loads, flow) in [
@@ -293,6 +294,18 @@ fn a_restored_equilibrium_gives_the_same_derivatives_bit_for_bit() {
         assert_ne!(elsewhere, first);
         scene.restore(&state).unwrap();
         assert_eq!(scene.sensitivities().expect("sensitivities"), first);
+        // Asked one input at a time, in another order, from a restore: the same columns (they
+        // are solved in fixed groups whatever is asked first).
+        scene.restore(&state).unwrap();
+        for j in [3, 2, 0, 5, 1, 4] {
+            let column = scene
+                .output_change(&Sensitivities::unit(j))
+                .expect("derivative")
+                .values();
+            for (i, v) in column.iter().enumerate() {
+                assert_eq!(v.to_bits(), first.matrix[i][j].to_bits(), "d {i} / d {j}");
+            }
+        }
         // A combined direction, against its tangent solved alone.
         let d = Inputs {
             flow: Vector3::new(0.5, -0.25, 0.125),

@@ -86,10 +86,10 @@ pub struct Scene {
     /// Counts the equilibria the scene has held (each commit and restore is a new one): what a
     /// factorisation formed at an equilibrium is tagged with (`tangent.rs`).
     epoch: u64,
-    /// The derivatives of the outputs at the equilibrium of the epoch they carry
-    /// (`sensitivity.rs`): every directional derivative of one equilibrium after the first is
-    /// a product with them.
-    sensitivities: Option<(u64, Box<Sensitivities>)>,
+    /// The derivatives of the outputs computed so far at the equilibrium of the epoch they
+    /// carry (`sensitivity.rs`): a directional derivative whose columns are there is a product
+    /// with them.
+    sensitivities: Option<Box<sensitivity::KeptSensitivities>>,
     /// Tolerance of the solve in progress, N (`Scene::step_tolerance`).
     tolerance: f64,
     /// Iterations left to the sub-step in progress (`solver.max_iterations` for corrector and

@@ -1,9 +1,9 @@
 //! Derivatives of the outputs with respect to the inputs at the current equilibrium: the
-//! tangents `dx = (dx/dp) dp` of the six inputs in one lockstep solve (`tangent.rs`), then
+//! tangents `dx = (dx/dp) dp` of the inputs in lockstep solves by groups (`tangent.rs`), then
 //! each output's own first-order change in `dx` and in the loads
 //! `df = (∂f/∂x) dx + (∂f/∂p) dp`: the matrix `d outputs / d inputs`, kept with the epoch of
-//! its equilibrium, so that every directional derivative of one equilibrium after the first
-//! is a product with it. For the FMU's `fmi2GetDirectionalDerivative` and
+//! its equilibrium, so that a directional derivative whose columns are known is a product
+//! with it. For the FMU's `fmi2GetDirectionalDerivative` and
 //! `codend solve --sensitivities`.
 //!
 //! The maxima (stretch, tension, length, radius) are differentiated through the twine or knot
@@ -99,14 +99,7 @@ impl Sensitivities {
     /// `change` (every derivative here is linear in the input change; the catch's is the
     /// one-sided derivative of growing catch, whatever the sign).
     pub fn times(&self, change: &Inputs) -> OutputChange {
-        let d = [
-            change.flow.x,
-            change.flow.y,
-            change.flow.z,
-            change.opening_a,
-            change.opening_b,
-            change.blocked_meshes,
-        ];
+        let d = entries(change);
         let v: [f64; 12] = std::array::from_fn(|i| {
             // Only the inputs that change: a zero entry adds nothing, not even a NaN's 0·∞.
             (0..6)
@@ -127,56 +120,120 @@ impl Sensitivities {
     }
 }
 
+/// The change of each input, in the order of [`Sensitivities::INPUTS`].
+fn entries(change: &Inputs) -> [f64; 6] {
+    [
+        change.flow.x,
+        change.flow.y,
+        change.flow.z,
+        change.opening_a,
+        change.opening_b,
+        change.blocked_meshes,
+    ]
+}
+
+/// The columns of [`Sensitivities`] computed so far at the equilibrium of one scene epoch.
+pub(super) struct KeptSensitivities {
+    epoch: u64,
+    matrix: Sensitivities,
+    known: [bool; 6],
+}
+
 impl Scene {
     /// The first-order change of the outputs at the current equilibrium when the inputs change
-    /// by `change` (a difference of inputs): [`Scene::sensitivities`] times `change`. The first
-    /// call at an equilibrium computes the whole matrix; the further ones are products.
+    /// by `change` (a difference of inputs): [`Scene::sensitivities`] times `change`, with the
+    /// columns of the inputs that change. The first call at an equilibrium solves for its
+    /// columns (with those solved together with them); the further ones are products.
     pub fn output_change(&mut self, change: &Inputs) -> Result<OutputChange, SceneError> {
-        Ok(self.sensitivities_ref()?.times(change))
+        let d = entries(change);
+        Ok(self
+            .columns(std::array::from_fn(|j| d[j] != 0.0))?
+            .times(change))
     }
 
     /// The whole matrix `d outputs / d inputs` at the current equilibrium: the tangents of the
-    /// six inputs in one lockstep solve (two on a symmetric half: flow.z on the reversed
-    /// half), then each output's change along each. Kept until the equilibrium changes.
+    /// six inputs in lockstep solves by groups (flow, opening, catch; on a symmetric half
+    /// flow.z on the reversed half), then each output's change along each. Kept until the
+    /// equilibrium changes.
     pub fn sensitivities(&mut self) -> Result<Sensitivities, SceneError> {
-        Ok(self.sensitivities_ref()?.clone())
+        Ok(self.columns([true; 6])?.clone())
     }
 
-    fn sensitivities_ref(&mut self) -> Result<&Sensitivities, SceneError> {
+    /// The matrix with at least the `needed` columns computed.
+    fn columns(&mut self, needed: [bool; 6]) -> Result<&Sensitivities, SceneError> {
         if !self.state.converged {
             return Err(SceneError::Config(
                 "no equilibrium to differentiate: the scene holds an unsolved configuration".into(),
             ));
         }
         let epoch = self.epoch;
-        if !matches!(&self.sensitivities, Some((e, _)) if *e == epoch) {
-            self.sensitivities = None;
-            let matrix = self.compute_sensitivities()?;
-            self.sensitivities = Some((epoch, Box::new(matrix)));
+        if self.sensitivities.as_ref().is_none_or(|k| k.epoch != epoch) {
+            self.sensitivities = Some(Box::new(KeptSensitivities {
+                epoch,
+                matrix: Sensitivities {
+                    matrix: [[0.0; 6]; 12],
+                },
+                known: [false; 6],
+            }));
         }
-        Ok(&self.sensitivities.as_ref().expect("set above").1)
+        let known = self.sensitivities.as_ref().expect("set above").known;
+        if (0..6).any(|j| needed[j] && !known[j]) {
+            self.compute_columns(needed, known)?;
+        }
+        Ok(&self.sensitivities.as_ref().expect("set above").matrix)
     }
 
-    fn compute_sensitivities(&mut self) -> Result<Sensitivities, SceneError> {
-        let units: Vec<Inputs> = (0..6).map(Sensitivities::unit).collect();
+    /// Solves for the `needed` columns not `known` yet, by groups of inputs fixed whatever was
+    /// asked (so that a column's bits do not depend on the order of the requests), each group
+    /// one lockstep solve with the factorisation of the equilibrium: the flow (x and y; with z
+    /// on the whole net), the opening (a and b), the catch; on a folded scene flow.z alone on
+    /// the reversed half, with its own factorisation. A master pays for the groups it asks
+    /// (the door-spread loop: the opening's) and for all of them once.
+    fn compute_columns(&mut self, needed: [bool; 6], known: [bool; 6]) -> Result<(), SceneError> {
         let (inputs, x) = (self.state.inputs, std::mem::take(&mut self.state.positions));
         // On the symmetric half when the equilibrium keeps the mirror, as `Scene::tangent`.
         self.choose_reduction(&inputs, &x);
-        let tangents = self.tangents_at(&x, &inputs, &units, TANGENT_RTOL);
-        let result = tangents.and_then(|tangents| {
-            let mut loads = vec![Vector3::zeros(); x.len()];
-            self.loads.at(&self.geometry, &x, &inputs, &mut loads)?;
-            let mut matrix = [[0.0; 6]; 12];
-            for (j, (unit, dx)) in units.iter().zip(&tangents).enumerate() {
-                let column = self.output_change_along(&x, &loads, unit, dx)?.values();
-                for (row, v) in matrix.iter_mut().zip(column) {
-                    row[j] = v;
-                }
-            }
-            Ok(Sensitivities { matrix })
-        });
+        let groups: &[&[usize]] = if self.energy.is_folded() {
+            &[&[0, 1], &[3, 4], &[5], &[2]]
+        } else {
+            &[&[0, 1, 2], &[3, 4], &[5]]
+        };
+        let result = self.solve_groups(&x, &inputs, groups, needed, known);
         self.state.positions = x;
-        result
+        let kept = self.sensitivities.as_mut().expect("set by the caller");
+        for (j, column) in result? {
+            for (row, v) in kept.matrix.matrix.iter_mut().zip(column) {
+                row[j] = v;
+            }
+            kept.known[j] = true;
+        }
+        Ok(())
+    }
+
+    /// The columns `(input, column)` of the `groups` with a `needed` column not `known`, at
+    /// the equilibrium `x` of `inputs`.
+    fn solve_groups(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+        groups: &[&[usize]],
+        needed: [bool; 6],
+        known: [bool; 6],
+    ) -> Result<Vec<(usize, [f64; 12])>, SceneError> {
+        let mut loads = vec![Vector3::zeros(); x.len()];
+        self.loads.at(&self.geometry, x, inputs, &mut loads)?;
+        let mut columns = Vec::with_capacity(6);
+        for group in groups {
+            if !group.iter().any(|&j| needed[j] && !known[j]) {
+                continue;
+            }
+            let units: Vec<Inputs> = group.iter().map(|&j| Sensitivities::unit(j)).collect();
+            let tangents = self.tangents_at(x, inputs, &units, TANGENT_RTOL)?;
+            for ((&j, unit), dx) in group.iter().zip(&units).zip(&tangents) {
+                columns.push((j, self.output_change_along(x, &loads, unit, dx)?.values()));
+            }
+        }
+        Ok(columns)
     }
 
     /// The outputs' change along the tangent `dx` of `change` at the equilibrium `x` of the
