@@ -400,7 +400,7 @@ impl LoadModel {
         let Some(drag) = self.morison_factors() else {
             return;
         };
-        add_block_products(net, v, fixed_move, out, |t| {
+        add_block_products(net, v, fixed_move, out, |_, t| {
             drag.jacobian(positions[t.b] - positions[t.a], flow)
         });
     }
@@ -439,19 +439,19 @@ impl LoadModel {
             return;
         }
         assert_eq!(blocks.len(), net.twines.len(), "one block per twine");
-        let mut next = blocks.iter();
-        add_block_products(net, v, false, out, |_| *next.next().expect("checked above"));
+        add_block_products(net, v, false, out, |k, _| blocks[k]);
     }
 }
 
-/// Adds to each free end of each twine half of `block(twine) (v_b − v_a)`, the twines in
-/// their order; with `fixed_move` the fixed ends move by their entries of `v` too.
+/// Adds to each free end of each twine half of `block(k, twine) (v_b − v_a)` (`k` the twine's
+/// index), the twines in their order; with `fixed_move` the fixed ends move by their entries
+/// of `v` too.
 fn add_block_products(
     net: &Net,
     v: &[Vector3<f64>],
     fixed_move: bool,
     out: &mut [Vector3<f64>],
-    mut block: impl FnMut(&crate::net::Twine) -> Matrix3<f64>,
+    block: impl Fn(usize, &crate::net::Twine) -> Matrix3<f64>,
 ) {
     let moving = |i: usize| {
         if net.fixed[i] && !fixed_move {
@@ -460,8 +460,8 @@ fn add_block_products(
             v[i]
         }
     };
-    for t in &net.twines {
-        let half = block(t) * (moving(t.b) - moving(t.a)) * 0.5;
+    for (k, t) in net.twines.iter().enumerate() {
+        let half = block(k, t) * (moving(t.b) - moving(t.a)) * 0.5;
         if !net.fixed[t.a] {
             out[t.a] += half;
         }

@@ -92,9 +92,7 @@ impl Sensitivities {
         }
         d
     }
-}
 
-impl Sensitivities {
     /// `matrix × change`: the first-order change of the outputs when the inputs change by
     /// `change` (every derivative here is linear in the input change; the catch's is the
     /// one-sided derivative of growing catch, whatever the sign).

@@ -30,7 +30,7 @@ const TANGENT_PRODUCTS: usize = 200;
 /// with a factor of the equilibrium itself they converge in a handful of products under dead
 /// loads, about a dozen under Morison drag. The workspace is `2·20 + 2` vectors of the
 /// unknowns per column, checked against the memory limit when it is built.
-pub(super) const BLOCK_RESTART: usize = 20;
+const BLOCK_RESTART: usize = 20;
 
 /// What the memory messages call the block solves' workspace.
 const BLOCK_WORKSPACE: &str = "the sensitivities' Krylov workspace (the tangents at once)";
@@ -234,7 +234,8 @@ impl Scene {
             warm.forget_factorisation();
         }
         if new_block {
-            // Sized for the columns asked (the reversed half of a folded scene has one).
+            // Sized for the columns asked (the reversed half of a folded scene has one); the
+            // smaller one is dropped before the new one is allocated.
             warm.block = None;
             warm.block = Some(BlockGmres::new(dim, columns, BLOCK_RESTART));
         }

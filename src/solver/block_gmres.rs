@@ -58,6 +58,8 @@ pub struct BlockGmres {
     lanes: Vec<Lane>,
     /// The block handed to the preconditioner, column after column.
     block: Vec<f64>,
+    /// Scratch: the columns still running in the current pass.
+    running: Vec<usize>,
     work: Vec<f64>,
 }
 
@@ -87,6 +89,7 @@ impl BlockGmres {
             restart,
             lanes,
             block: vec![0.0; dim * columns],
+            running: Vec::with_capacity(columns),
             work: vec![0.0; dim],
         }
     }
@@ -160,17 +163,21 @@ impl BlockGmres {
         let m = self.restart;
         loop {
             // The current vector of every running column, preconditioned in one pass.
-            let running: Vec<usize> = (0..columns).filter(|&j| !self.lanes[j].done).collect();
-            if running.is_empty() {
+            let lanes = &self.lanes;
+            self.running.clear();
+            self.running
+                .extend((0..columns).filter(|&j| !lanes[j].done));
+            if self.running.is_empty() {
                 break;
             }
-            for (slot, &j) in running.iter().enumerate() {
+            for (slot, &j) in self.running.iter().enumerate() {
                 let lane = &self.lanes[j];
                 self.block[slot * n..(slot + 1) * n].copy_from_slice(&lane.basis[lane.k]);
             }
-            a.precondition_columns(&mut self.block[..running.len() * n], running.len());
+            let count = self.running.len();
+            a.precondition_columns(&mut self.block[..count * n], count);
             report.passes += 1;
-            for (slot, &j) in running.iter().enumerate() {
+            for (slot, &j) in self.running.iter().enumerate() {
                 let lane = &mut self.lanes[j];
                 let k = lane.k;
                 lane.preconditioned[k].copy_from_slice(&self.block[slot * n..(slot + 1) * n]);

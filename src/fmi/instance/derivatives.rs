@@ -1,8 +1,9 @@
 //! `fmi2GetDirectionalDerivative`: `dvUnknown = (∂outputs/∂inputs) dvKnown` at the current
-//! equilibrium, by the implicit function theorem (`Scene::output_change`): the first call at
-//! an equilibrium solves the tangents of all six inputs at once and keeps the matrix
-//! `d outputs / d inputs`; it and every further call at that equilibrium (a master asking one
-//! known input per call) are then a product of it with `dvKnown`.
+//! equilibrium, by the implicit function theorem (`Scene::output_change`): a call solves the
+//! tangents of the groups of its known inputs not solved yet at this equilibrium (flow,
+//! opening, catch, flow.z) and keeps their columns of `d outputs / d inputs`; the answer is
+//! the product of those columns with `dvKnown` (a master asking one known input per call pays
+//! for each group once).
 //!
 //! Unknowns: the outputs that are smooth functions of the inputs (`codend.*`, `drag.*`,
 //! `stretch.max`, `tension.max`, `net.length`, `net.maxRadius`, `catch.frontRadius`, `energy`;
