@@ -512,3 +512,26 @@ fn t90_and_square_on_an_ellipse_solve_cold_through_the_circle_to_the_same_equili
     let scene = Scene::new(&c, None).expect("the direct solve converges");
     assert_eq!(scene.last_report().substeps, 1);
 }
+
+/// The circle under axial Morison drag is its sector guess's equilibrium in every family, also
+/// where the square net's hoops are all slack (its opening at 75 % of its reach): the sector is
+/// solved from the shrunk cone under the per-knot estimate of the drag, then on its own shape.
+/// Before, the square sector started from the diamond's radii under the drag on that shape, did
+/// not converge, and the full solve paid for it (this 50×52 net: 47 iterations, 1.0 s; at a
+/// 0.6 m opening it failed after 404 iterations with 0.23 N left).
+/// Not T90 on this long net: its sector stops short (slack bars near the cod-end node) and the
+/// full solve does the rest (measured with `codend solve`: 112 iterations, 3.4 s; 260 before).
+#[test]
+fn the_circle_under_morison_drag_starts_at_its_equilibrium_in_diamond_and_square_nets() {
+    for mesh in [MeshType::Diamond, MeshType::Square] {
+        let mut config = scene_config(mesh, spec(50, 52, 0.1), LoadModel::morison(), 0.0);
+        // The default tolerance: the sector stops at 1e-9 N (its own rule), the full net's
+        // residual then sums a row of such errors on a knot.
+        config.solver.tolerance = 1e-6;
+        let scene = Scene::new(&config, None).unwrap_or_else(|e| panic!("{}: {e}", mesh.name()));
+        let report = scene.last_report();
+        assert!(report.converged, "{}: {report:?}", mesh.name());
+        assert_eq!(report.iterations, 0, "{}: {report:?}", mesh.name());
+        check_balance(&scene, mesh.name());
+    }
+}

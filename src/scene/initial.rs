@@ -51,7 +51,7 @@ impl SparseHessian for Sector<'_> {
 }
 
 /// Per-knot axial and radial loads of a load model at `speed` (m/s), N.
-fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
+pub(super) fn knot_loads(loads: &LoadModel, speed: f64, mesh_side: f64) -> (f64, f64) {
     match *loads {
         LoadModel::Paper {
             drag_per_knot,

@@ -7,7 +7,7 @@
 //! from the opening's shape (at x = 0) to the circle with weight `exp(−x / R)`, as `initial.rs`
 //! does. Exact for a circle under axial flow; the paper's cone where the sector does not solve.
 
-use super::initial::initial_configuration;
+use super::initial::{initial_configuration, knot_loads};
 use super::sector::{Sector, GUESS_TOLERANCE, SECTOR_TOLERANCE};
 use crate::model::{CatchRegion, CyclicSector, LoadModel, SlackStiffness, TwineLaw};
 use crate::net::{Codend, MeshType, Opening, CONE_STRETCH};
@@ -68,7 +68,16 @@ pub(crate) fn symmetric_configuration(
         SlackStiffness::default(),
         opening_stiffness,
     );
-    let start = diamond_start(codend, radius, law, loads, speed, deadline).unwrap_or_else(|| {
+    // The diamond net's radii start T90 and bent diamond nets well; not square nets, whose
+    // hoops are slack at the equilibrium and whose strings hang longer than the diamond's
+    // rows reach (100×104 square under Morison drag: from the diamond's radii the sector did
+    // not converge in its 100 iterations, 37 N left for the full solve, which failed after
+    // 305; from the shrunk cone it converges, 0 full iterations).
+    let diamond = match codend.mesh {
+        MeshType::Square => None,
+        _ => diamond_start(codend, radius, law, loads, speed, deadline),
+    };
+    let start = diamond.unwrap_or_else(|| {
         let rows = codend.knot_rows() as f64;
         codend
             .cone(CONE_STRETCH)
@@ -115,7 +124,22 @@ pub(crate) fn symmetric_configuration(
             }
             break;
         }
-        loads.nodal_loads_at(&codend.net, &radial, &positions, flow, &mut per_node);
+        if pass == 0 && loads.follows_the_net() {
+            // The first pass under loads that follow the net: the per-knot estimate along the
+            // flow, not the loads on the start shape, which is not the sector's own (on the
+            // square net's start they left a sector that did not converge in 100 iterations;
+            // from the estimate it converges and the passes below refine it).
+            let (axial, _) = knot_loads(loads, speed, codend.spec.mesh_side);
+            for (f, &fixed) in per_node.iter_mut().zip(&codend.net.fixed) {
+                *f = if fixed {
+                    Vector3::zeros()
+                } else {
+                    Vector3::new(axial, 0.0, 0.0)
+                };
+            }
+        } else {
+            loads.nodal_loads_at(&codend.net, &radial, &positions, flow, &mut per_node);
+        }
         if let Some((region, pressure)) = catch {
             region.add_loads(&positions, pressure, &mut per_node);
         }
