@@ -8,7 +8,9 @@
 
 use codend::model::LoadModel;
 use codend::net::{CodendSpec, MeshType, Opening};
-use codend::scene::{CatchSettings, Inputs, NetSource, Scene, SceneConfig, Sensitivities};
+use codend::scene::{
+    CatchSettings, Inputs, NetSource, Scene, SceneConfig, Sensitivities, ShapeChange,
+};
 use nalgebra::Vector3;
 
 fn config(opening: Opening, loads: LoadModel, blocked_meshes: f64, flow: [f64; 3]) -> SceneConfig {
@@ -58,11 +60,38 @@ fn shifted(p: &Inputs, d: &Inputs, s: f64) -> Inputs {
     }
 }
 
-/// Every entry against `(y(p + h e_j) − y(p − h e_j)) / 2h`, columns `inputs`.
+/// The shape outputs: each knot row's x, radius and opening angle, then the catch front's
+/// opening angle; whether each is an angle.
+fn shape_outputs(scene: &Scene) -> Vec<(f64, bool)> {
+    let mut v: Vec<(f64, bool)> = scene
+        .profile()
+        .iter()
+        .flat_map(|r| [(r.x, false), (r.radius, false), (r.opening_angle, true)])
+        .collect();
+    v.push((scene.catch_front_opening_angle(), true));
+    v
+}
+
+/// The same from a change of the shape outputs.
+fn shape_values(change: &ShapeChange) -> Vec<f64> {
+    let mut v: Vec<f64> = change
+        .profile
+        .iter()
+        .flat_map(|r| [r.x, r.radius, r.opening_angle])
+        .collect();
+    v.push(change.catch_front_opening_angle);
+    v
+}
+
+/// Every entry against `(y(p + h e_j) − y(p − h e_j)) / 2h`, columns `inputs`; the shape
+/// outputs (`Scene::shape_change`) too.
 fn check(name: &str, config: SceneConfig, inputs: &[usize], h: f64) {
     let mut scene = Scene::new(&config, None).expect("solves");
     let start = scene.inputs();
     let s = scene.sensitivities().expect("sensitivities");
+    let shapes: Vec<Vec<f64>> = (0..6)
+        .map(|j| shape_values(&scene.shape_change(&Sensitivities::unit(j)).unwrap()))
+        .collect();
     let state = scene.state().clone();
     for &j in inputs {
         let d = Sensitivities::unit(j);
@@ -71,9 +100,29 @@ fn check(name: &str, config: SceneConfig, inputs: &[usize], h: f64) {
             scene
                 .update(shifted(&start, &d, sign * h))
                 .expect("shifted solve");
-            outputs(&scene)
+            (outputs(&scene), shape_outputs(&scene))
         };
-        let (plus, minus) = (at(1.0), at(-1.0));
+        let ((plus, shape_plus), (minus, shape_minus)) = (at(1.0), at(-1.0));
+        assert_eq!(shapes[j].len(), shape_plus.len(), "{name}: rows");
+        for (k, ((&(p, angle), &(m, _)), &exact)) in shape_plus
+            .iter()
+            .zip(&shape_minus)
+            .zip(&shapes[j])
+            .enumerate()
+        {
+            let fd = (p - m) / (2.0 * h);
+            // As below; an angle turns by the solves' position error over a twine (l0 =
+            // 0.1 m, T90 knot bars 0.02 m): an absolute 5e-4 rad per unit input.
+            let floor = if angle { 5e-4 } else { 1e-5 };
+            let bound = 1e-4 * exact.abs().max(fd.abs()) + floor;
+            assert!(
+                (exact - fd).abs() <= bound,
+                "{name}: d shape[{k}] (row {}, {}) / d {}: {exact:.6e} vs differences {fd:.6e}",
+                k / 3,
+                ["x", "radius", "opening angle"][k % 3],
+                Sensitivities::INPUTS[j]
+            );
+        }
         for i in 0..12 {
             let fd = (plus[i] - minus[i]) / (2.0 * h);
             let exact = s.matrix[i][j];

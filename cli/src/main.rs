@@ -11,7 +11,7 @@
 
 mod report;
 
-use codend::scene::{Method, Scene, SceneConfig, SolverSettings};
+use codend::scene::{Method, Scene, SceneConfig, Sensitivities, SolverSettings};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -175,7 +175,11 @@ fn solve(o: &Options) -> Result<(), String> {
         let sensitivities = if o.sensitivities {
             let t = std::time::Instant::now();
             let s = scene.sensitivities().map_err(|e| e.to_string())?;
-            Some((s, t.elapsed().as_secs_f64()))
+            let shapes = (0..Sensitivities::INPUTS.len())
+                .map(|j| scene.shape_change(&Sensitivities::unit(j)))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| e.to_string())?;
+            Some((s, shapes, t.elapsed().as_secs_f64()))
         } else {
             None
         };

@@ -1,9 +1,11 @@
 //! What the command line prints and writes: the JSON object, the readable table, the pictures
 //! and meshes, and the comparison with the paper's figures.
 
-use codend::model::{knot_opening_angles, LoadModel, NetForces, SlackStiffness, TotalEnergy};
+use codend::model::{
+    knot_opening_angles, LoadModel, NetForces, RowShape, SlackStiffness, TotalEnergy,
+};
 use codend::net::CONE_STRETCH;
-use codend::scene::{EnergyObjective, Method, Scene, SceneConfig, Sensitivities};
+use codend::scene::{EnergyObjective, Method, Scene, SceneConfig, Sensitivities, ShapeChange};
 use codend::solver::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
 use codend_cli::export::{
     twine_stretches, write_front_view, write_front_view_coloured, write_medit, write_side_view,
@@ -29,14 +31,16 @@ fn method_name(m: Method) -> &'static str {
 }
 
 /// The `--json` object (field names are a contract; add, never rename). With `sensitivities`
-/// (the matrix and the seconds it took), a `sensitivities` object: `outputs` and `inputs`
-/// (the FMU's variable names), `matrix` (`matrix[i][j]` = d outputs[i] / d inputs[j]) and
-/// `seconds`.
+/// (the matrix, the shape outputs' change per unit change of each input, and the seconds it
+/// took), a `sensitivities` object: `outputs` and `inputs` (the FMU's variable names),
+/// `matrix` (`matrix[i][j]` = d outputs[i] / d inputs[j]), `profile` (`x`, `radius`,
+/// `opening_angle`, each `[row][j]` = d profile.*[row] / d inputs[j]),
+/// `catch_front_opening_angle` (`[j]`) and `seconds`.
 pub fn json(
     scene: &Scene,
     name: &str,
     config: &SceneConfig,
-    sensitivities: Option<&(Sensitivities, f64)>,
+    sensitivities: Option<&(Sensitivities, Vec<ShapeChange>, f64)>,
 ) -> String {
     let o = scene.outputs();
     let r = scene.last_report();
@@ -73,11 +77,26 @@ pub fn json(
         "opening_stiffness": config.opening_stiffness,
         "profile": profile_json(scene),
     });
-    if let Some((s, seconds)) = sensitivities {
+    if let Some((s, shapes, seconds)) = sensitivities {
+        let rows = shapes.first().map_or(0, |c| c.profile.len());
+        let per_row = |quantity: fn(&RowShape) -> f64| {
+            (0..rows)
+                .map(|r| shapes.iter().map(|c| quantity(&c.profile[r])).collect())
+                .collect::<Vec<Vec<f64>>>()
+        };
         object["sensitivities"] = json!({
             "outputs": Sensitivities::OUTPUTS,
             "inputs": Sensitivities::INPUTS,
             "matrix": s.matrix,
+            "profile": {
+                "x": per_row(|r| r.x),
+                "radius": per_row(|r| r.radius),
+                "opening_angle": per_row(|r| r.opening_angle),
+            },
+            "catch_front_opening_angle": shapes
+                .iter()
+                .map(|c| c.catch_front_opening_angle)
+                .collect::<Vec<_>>(),
             "seconds": seconds,
         });
     }

@@ -258,3 +258,62 @@ fn the_pictures_can_be_coloured_by_the_opening_angle() {
     std::fs::remove_file(&path).ok();
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_sensitivities_have_the_profile_rows_and_the_opening_row_follows_the_ellipse() {
+    // README: knot (r, c) of a diamond net at angular coordinate u = (c − r/2)/N; row 0 is the
+    // opening, fixed at (0, a cos 2πu, b sin 2πu). Its mean radius moves with the semi-axes as
+    // the mean of ∂ρ/∂a = a cos²(2πu)/ρ, ∂ρ/∂b = b sin²(2πu)/ρ, and its x never moves.
+    let (n, a, b) = (8, 0.05, 0.04);
+    let text = format!(
+        r#"{{"net": {{{SMALL}}}, "opening": {{"shape": "ellipse", "a": {a}, "b": {b}}}, "flow": [1, 0.05, 0.02]}}"#
+    );
+    let path = temp_file("sensitivities.json", &text);
+    let out = codend(&["solve", path.to_str().unwrap(), "--json", "--sensitivities"]);
+    std::fs::remove_file(&path).ok();
+    let v = parsed(&out, "--sensitivities");
+    let s = &v["sensitivities"];
+    let inputs = s["inputs"].as_array().unwrap().len();
+    assert_eq!(inputs, 6);
+    assert_eq!(s["matrix"].as_array().unwrap().len(), 12);
+    let rows = v["profile"]["x"].as_array().unwrap().len();
+    for quantity in ["x", "radius", "opening_angle"] {
+        let m = s["profile"][quantity].as_array().unwrap();
+        assert_eq!(
+            m.len(),
+            rows,
+            "{quantity}: a row of derivatives per knot row"
+        );
+        assert!(m.iter().all(|r| r.as_array().unwrap().len() == inputs));
+    }
+    assert_eq!(
+        s["catch_front_opening_angle"].as_array().unwrap().len(),
+        inputs
+    );
+    let entry = |quantity: &str, row: usize, input: usize| {
+        s["profile"][quantity][row][input].as_f64().unwrap()
+    };
+    let (mut da, mut db) = (0.0, 0.0);
+    for c in 0..n {
+        let angle = 2.0 * std::f64::consts::PI * c as f64 / n as f64;
+        let rho = (a * angle.cos()).hypot(b * angle.sin());
+        da += a * angle.cos().powi(2) / rho / n as f64;
+        db += b * angle.sin().powi(2) / rho / n as f64;
+    }
+    // Exact sums of a few terms: rounding only.
+    assert!(
+        (entry("radius", 0, 3) - da).abs() <= 1e-12,
+        "{}",
+        entry("radius", 0, 3)
+    );
+    assert!(
+        (entry("radius", 0, 4) - db).abs() <= 1e-12,
+        "{}",
+        entry("radius", 0, 4)
+    );
+    for input in 0..inputs {
+        assert_eq!(entry("x", 0, input), 0.0, "the opening stays at x = 0");
+    }
+    // The rows behind move along the flow: a faster flow stretches the net (x grows).
+    assert!(entry("x", rows - 1, 0) > 0.0);
+}

@@ -21,4 +21,7 @@ pub use energy::{largest, HessianPattern, Parity, SlackStiffness, TotalEnergy};
 pub use law::{LawError, TwineLaw};
 pub use loads::LoadModel;
 pub use outputs::{largest_residual_force, NetForces, Summary, SummaryChange};
-pub use profile::{knot_opening_angles, profile, row_shape, station_rows, RowShape};
+pub use profile::{
+    knot_opening_angles, profile, profile_change, row_shape, row_shape_change, station_rows,
+    RowShape,
+};

@@ -27,12 +27,47 @@ pub struct RowShape {
 
 /// The shape of knot row `r` of `codend` at `positions` (m).
 pub fn row_shape(codend: &Codend, positions: &[Vector3<f64>], r: usize) -> RowShape {
+    row_shape_of(codend, positions, None, r)
+}
+
+/// The first-order change of [`row_shape`] of row `r` when the knots at `positions` (m) move
+/// by `dx` (m): mean dx, mean radial motion, mean change of the corners' opening angles (rad).
+/// A knot on the axis or a straight corner (no direction to open in) adds no change: there the
+/// mean is not differentiable.
+pub fn row_shape_change(
+    codend: &Codend,
+    positions: &[Vector3<f64>],
+    dx: &[Vector3<f64>],
+    r: usize,
+) -> RowShape {
+    row_shape_of(codend, positions, Some(dx), r)
+}
+
+/// The row's shape at `positions`, or with `dx` its first-order change along `dx`.
+fn row_shape_of(
+    codend: &Codend,
+    positions: &[Vector3<f64>],
+    dx: Option<&[Vector3<f64>]>,
+    r: usize,
+) -> RowShape {
     let knots = codend.row_knots(r);
     let count = knots.len() as f64;
     let (mut x, mut radius) = (0.0, 0.0);
-    for p in &positions[knots] {
-        x += p.x;
-        radius += p.y.hypot(p.z);
+    for i in knots {
+        let p = positions[i];
+        match dx {
+            None => {
+                x += p.x;
+                radius += p.y.hypot(p.z);
+            }
+            Some(dx) => {
+                x += dx[i].x;
+                let rho = p.y.hypot(p.z);
+                if rho > 0.0 {
+                    radius += (p.y * dx[i].y + p.z * dx[i].z) / rho;
+                }
+            }
+        }
     }
     let corners = &codend.corners;
     let first = corners.partition_point(|c| codend.row(c.knot) < r);
@@ -41,7 +76,7 @@ pub fn row_shape(codend: &Codend, positions: &[Vector3<f64>], r: usize) -> RowSh
         .iter()
         .take_while(|c| codend.row(c.knot) == r)
     {
-        if let Some(angle) = corner_opening(codend, positions, corner) {
+        if let Some(angle) = corner_opening(codend, positions, dx, corner) {
             sum += angle;
             measured += 1;
         }
@@ -57,23 +92,38 @@ pub fn row_shape(codend: &Codend, positions: &[Vector3<f64>], r: usize) -> RowSh
     }
 }
 
-/// The opening angle a mesh corner measures at `positions` (m), rad; None for a corner that
+/// The opening angle a mesh corner measures at `positions` (m), rad, or with `dx` its
+/// first-order change along `dx` (0 where the corner is straight); None for a corner that
 /// measures none.
-fn corner_opening(codend: &Codend, positions: &[Vector3<f64>], corner: &Corner) -> Option<f64> {
+fn corner_opening(
+    codend: &Codend,
+    positions: &[Vector3<f64>],
+    dx: Option<&[Vector3<f64>]>,
+    corner: &Corner,
+) -> Option<f64> {
     let measure = corner.opening?;
-    let arm = |t: usize| {
+    let far = |t: usize| {
         let twine = codend.net.twines[t];
-        let other = if twine.a == corner.knot {
+        if twine.a == corner.knot {
             twine.b
         } else {
             twine.a
-        };
-        positions[other] - positions[corner.knot]
+        }
     };
-    let theta = CornerAngle::of(&arm(corner.twines[0]), &arm(corner.twines[1])).0;
-    Some(match measure {
-        OpeningMeasure::Angle => theta,
-        OpeningMeasure::FromKnotBar => 2.0 * theta - std::f64::consts::PI,
+    let ends = [far(corner.twines[0]), far(corner.twines[1])];
+    let arm = |end: usize| positions[end] - positions[corner.knot];
+    let (theta, gradient) = CornerAngle::of(&arm(ends[0]), &arm(ends[1]));
+    let value = match dx {
+        None => theta,
+        Some(dx) => gradient.map_or(0.0, |g| {
+            let moved = |end: usize| dx[end] - dx[corner.knot];
+            g.da.dot(&moved(ends[0])) + g.db.dot(&moved(ends[1]))
+        }),
+    };
+    Some(match (measure, dx) {
+        (OpeningMeasure::Angle, _) => value,
+        (OpeningMeasure::FromKnotBar, None) => 2.0 * value - std::f64::consts::PI,
+        (OpeningMeasure::FromKnotBar, Some(_)) => 2.0 * value,
     })
 }
 
@@ -82,7 +132,7 @@ fn corner_opening(codend: &Codend, positions: &[Vector3<f64>], corner: &Corner) 
 pub fn knot_opening_angles(codend: &Codend, positions: &[Vector3<f64>]) -> Vec<f64> {
     let mut sum = vec![(0.0, 0usize); positions.len()];
     for corner in &codend.corners {
-        if let Some(angle) = corner_opening(codend, positions, corner) {
+        if let Some(angle) = corner_opening(codend, positions, None, corner) {
             sum[corner.knot].0 += angle;
             sum[corner.knot].1 += 1;
         }
@@ -97,6 +147,18 @@ pub fn knot_opening_angles(codend: &Codend, positions: &[Vector3<f64>]) -> Vec<f
 pub fn profile(codend: &Codend, positions: &[Vector3<f64>]) -> Vec<RowShape> {
     (0..codend.knot_rows())
         .map(|r| row_shape(codend, positions, r))
+        .collect()
+}
+
+/// The first-order change of [`profile`] when the knots at `positions` (m) move by `dx` (m),
+/// row by row ([`row_shape_change`]).
+pub fn profile_change(
+    codend: &Codend,
+    positions: &[Vector3<f64>],
+    dx: &[Vector3<f64>],
+) -> Vec<RowShape> {
+    (0..codend.knot_rows())
+        .map(|r| row_shape_change(codend, positions, dx, r))
         .collect()
 }
 

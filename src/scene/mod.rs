@@ -40,6 +40,7 @@ pub use initial::initial_guess;
 pub use objective::EnergyObjective;
 pub use scene_file::DEFAULT_KNOT_SIDE;
 pub use sensitivity::{OutputChange, Sensitivities};
+pub use shape::ShapeChange;
 pub use state::{SceneState, StateError};
 pub use types::{Inputs, Outputs, SceneError, SolveReport};
 // What the front ends (the FMU, the CLI) take from the layers below, so that `fmi` depends on

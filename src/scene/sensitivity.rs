@@ -10,6 +10,7 @@
 //! that is the maximum now; where two tie the maximum has no derivative and this is one of its
 //! one-sided ones.
 
+use super::shape::ShapeChange;
 use super::tangent::TANGENT_RTOL;
 use super::{Inputs, Scene, SceneError};
 use crate::model::SummaryChange;
@@ -130,10 +131,12 @@ fn entries(change: &Inputs) -> [f64; 6] {
     ]
 }
 
-/// The columns of [`Sensitivities`] computed so far at the equilibrium of one scene epoch.
+/// The columns of [`Sensitivities`] computed so far at the equilibrium of one scene epoch, and
+/// of the shape outputs (per unit change of each input; row by row, a few numbers a row).
 pub(super) struct KeptSensitivities {
     epoch: u64,
     matrix: Sensitivities,
+    shapes: [ShapeChange; 6],
     known: [bool; 6],
 }
 
@@ -147,6 +150,23 @@ impl Scene {
         Ok(self
             .columns(std::array::from_fn(|j| d[j] != 0.0))?
             .times(change))
+    }
+
+    /// The first-order change of the shape outputs (`profile`, `catch.frontOpeningAngle`) at
+    /// the current equilibrium when the inputs change by `change`, from the same columns as
+    /// [`Scene::output_change`] (solved once for both).
+    pub fn shape_change(&mut self, change: &Inputs) -> Result<ShapeChange, SceneError> {
+        let d = entries(change);
+        self.columns(std::array::from_fn(|j| d[j] != 0.0))?;
+        let shapes = &self.sensitivities.as_ref().expect("set by columns").shapes;
+        let rows = shapes.iter().map(|c| c.profile.len()).max().unwrap_or(0);
+        let mut total = ShapeChange::zero(rows);
+        for (j, column) in shapes.iter().enumerate() {
+            if d[j] != 0.0 {
+                total.add_scaled(d[j], column);
+            }
+        }
+        Ok(total)
     }
 
     /// The whole matrix `d outputs / d inputs` at the current equilibrium: the tangents of the
@@ -171,6 +191,7 @@ impl Scene {
                 matrix: Sensitivities {
                     matrix: [[0.0; 6]; 12],
                 },
+                shapes: std::array::from_fn(|_| ShapeChange::zero(0)),
                 known: [false; 6],
             }));
         }
@@ -199,16 +220,17 @@ impl Scene {
         let result = self.solve_groups(&x, &inputs, groups, needed, known);
         self.state.positions = x;
         let kept = self.sensitivities.as_mut().expect("set by the caller");
-        for (j, column) in result? {
+        for (j, column, shape) in result? {
             for (row, v) in kept.matrix.matrix.iter_mut().zip(column) {
                 row[j] = v;
             }
+            kept.shapes[j] = shape;
             kept.known[j] = true;
         }
         Ok(())
     }
 
-    /// The columns `(input, column)` of the `groups` with a `needed` column not `known`, at
+    /// The columns `(input, column, shape column)` of the `groups` with a `needed` column not `known`, at
     /// the equilibrium `x` of `inputs`.
     fn solve_groups(
         &mut self,
@@ -217,7 +239,7 @@ impl Scene {
         groups: &[&[usize]],
         needed: [bool; 6],
         known: [bool; 6],
-    ) -> Result<Vec<(usize, [f64; 12])>, SceneError> {
+    ) -> Result<Vec<(usize, [f64; 12], ShapeChange)>, SceneError> {
         let mut loads = vec![Vector3::zeros(); x.len()];
         self.loads.at(&self.geometry, x, inputs, &mut loads)?;
         let mut columns = Vec::with_capacity(6);
@@ -228,7 +250,9 @@ impl Scene {
             let units: Vec<Inputs> = group.iter().map(|&j| Sensitivities::unit(j)).collect();
             let tangents = self.tangents_at(x, inputs, &units, TANGENT_RTOL)?;
             for ((&j, unit), dx) in group.iter().zip(&units).zip(&tangents) {
-                columns.push((j, self.output_change_along(x, &loads, unit, dx)?.values()));
+                let outputs = self.output_change_along(x, &loads, unit, dx)?.values();
+                let shape = self.shape_change_along(x, dx, unit.blocked_meshes);
+                columns.push((j, outputs, shape));
             }
         }
         Ok(columns)

@@ -64,9 +64,9 @@ def derivative(s, direction, unknowns=SMOOTH):
     )
 
 
-def central_difference(s, direction, h=H):
-    """(y(p + h d) − y(p − h d)) / 2h of the smooth outputs, each side a converged FMU step
-    from the saved equilibrium at p; the instance is left at p. Also the largest residual."""
+def central_difference(s, direction, h=H, outputs=SMOOTH):
+    """(y(p + h d) − y(p − h d)) / 2h of the `outputs`, each side a converged FMU step from the
+    saved equilibrium at p; the instance is left at p. Also the largest residual."""
     saved, t0 = s.fmu.getFMUstate(), s.time
     p = {k: s[k] for k in direction}
     sides, residual = [], 0.0
@@ -77,7 +77,7 @@ def central_difference(s, direction, h=H):
         s.step()
         assert s["solver.converged"], s.last_message()
         residual = max(residual, s["solver.residual"])
-        sides.append(np.array([s[n] for n in SMOOTH]))
+        sides.append(np.array([s[n] for n in outputs]))
     s.fmu.setFMUstate(saved)
     s.time = t0
     s.fmu.freeFMUstate(saved)
@@ -167,6 +167,37 @@ def test_derivatives_equal_central_differences_of_fmu_solves_in_axial_flow(slave
         check_against_differences(s, unit(name), skip=skip, label=label)
     for direction in random_directions(7, columns, count=1):
         check_against_differences(s, direction, skip=MAXIMA, label=f"{label}, random")
+
+
+SHAPE = [f"profile.{q}[{k}]" for q in ("x", "radius", "openingAngle") for k in range(1, 11)] + [
+    "catch.frontOpeningAngle"
+]
+
+
+@pytest.mark.parametrize(
+    "label, loads, flow, blocked, columns",
+    [
+        ("paper, yawed", {}, (1.0, 0.08, 0.02), 0.0, INPUTS[:5]),
+        ("Morison + catch, yawed", MORISON, (1.0, 0.02, 0.015), 2.5,
+         ["flow.x", "flow.y", "opening.a", "catch.blockedMeshes"]),
+    ],
+)
+def test_shape_outputs_derivatives_equal_central_differences(slave, label, loads, flow, blocked, columns):
+    """profile.* (10 stations) and catch.frontOpeningAngle through the FMU, from the same kept
+    tangents as the other outputs, against differences of converged FMU solves."""
+    s = start(slave, loads, flow, 0.4, 0.37 if blocked else 0.3, blocked)
+    for name in columns:
+        exact = derivative(s, unit(name), SHAPE)
+        fd, residual = central_difference(s, unit(name), outputs=SHAPE)
+        # Positions move by the solves' error (solve_noise's position bound); an angle by that
+        # over the shortest arm of a corner, a mesh side.
+        position = solve_noise(s, residual)[SMOOTH.index("codend.x")]
+        noise = np.array([position / MESHES[2] if "Angle" in n else position for n in SHAPE])
+        bound = TRUNCATION * np.maximum(abs(exact), abs(fd)) + noise / H
+        bad = [(n, e, f, b) for n, e, f, b in zip(SHAPE, exact, fd, bound) if abs(e - f) > b]
+        assert not bad, f"{label}: d shape / d {name}: {bad}"
+        # Not a vacuous check: the profile moves along every input.
+        assert np.max(abs(exact[:30])) > 1e-3, exact
 
 
 def test_a_combined_direction_is_the_sum_of_its_columns(slave):

@@ -7,14 +7,30 @@
 //!
 //! Unknowns: the outputs that are smooth functions of the inputs (`codend.*`, `drag.*`,
 //! `stretch.max`, `tension.max`, `net.length`, `net.maxRadius`, `catch.frontRadius`, `energy`;
-//! the maxima through the twine or knot that is the maximum now). Knowns: the Real inputs.
+//! the maxima through the twine or knot that is the maximum now; `profile.*` and
+//! `catch.frontOpeningAngle`, from the same tangents: `Scene::shape_change`). Knowns: the Real
+//! inputs.
 
+use super::profile::{profile_station, Quantity};
 use super::*;
 use crate::scene::Inputs;
 
-/// The output's entry in `OutputChange::values`, if it has a derivative.
-fn smooth(output: Output) -> Option<usize> {
-    Some(match output {
+/// Where an output's derivative comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Unknown {
+    /// Its entry in `OutputChange::values`.
+    Summary(usize),
+    /// A profile output: its quantity and (1-based) station.
+    Station(Quantity, usize),
+    CatchFrontOpeningAngle,
+}
+
+/// Where the output's derivative comes from, if it has one.
+fn smooth(output: Output) -> Option<Unknown> {
+    if let Some((quantity, station)) = profile_station(output) {
+        return Some(Unknown::Station(quantity, station));
+    }
+    Some(Unknown::Summary(match output {
         Output::CodendX => 0,
         Output::CodendY => 1,
         Output::CodendZ => 2,
@@ -27,8 +43,9 @@ fn smooth(output: Output) -> Option<usize> {
         Output::NetMaxRadius => 9,
         Output::CatchFrontRadius => 10,
         Output::Energy => 11,
+        Output::CatchFrontOpeningAngle => return Some(Unknown::CatchFrontOpeningAngle),
         _ => return None,
-    })
+    }))
 }
 
 impl Instance {
@@ -48,7 +65,8 @@ impl Instance {
                     Failure::error(format!(
                         "{} is solver bookkeeping, not a smooth function of the inputs: it has \
                          no derivative (the unknowns are codend.*, drag.*, stretch.max, \
-                         tension.max, net.length, net.maxRadius, catch.frontRadius, energy)",
+                         tension.max, net.length, net.maxRadius, catch.frontRadius, energy, \
+                         profile.*, catch.frontOpeningAngle)",
                         v.name
                     ))
                 })?),
@@ -103,21 +121,33 @@ impl Instance {
                 "no equilibrium to differentiate: the initialisation failed",
             ));
         };
-        let values = if change.flow == Vector3::zeros()
+        let still = change.flow == Vector3::zeros()
             && change.opening_a == 0.0
             && change.opening_b == 0.0
-            && change.blocked_meshes == 0.0
-        {
+            && change.blocked_meshes == 0.0;
+        let failed = |e: crate::scene::SceneError| Failure::error(format!("no derivative: {e}"));
+        let values = if still {
             [0.0; 12]
         } else {
-            built
-                .scene
-                .output_change(&change)
-                .map_err(|e| Failure::error(format!("no derivative: {e}")))?
-                .values()
+            built.scene.output_change(&change).map_err(failed)?.values()
         };
+        // The shape outputs' changes only when asked (the same kept columns).
+        let wants_shape = rows.iter().any(|r| !matches!(r, Unknown::Summary(_)));
+        let shape = if wants_shape && !still {
+            Some(built.scene.shape_change(&change).map_err(failed)?)
+        } else {
+            None
+        };
+        let stations = self.profile_stations();
         for (slot, &row) in dv_unknown.iter_mut().zip(&rows) {
-            *slot = values[row];
+            *slot = match (row, &shape) {
+                (Unknown::Summary(i), _) => values[i],
+                (_, None) => 0.0,
+                (Unknown::Station(quantity, station), Some(shape)) => shape
+                    .station(stations, station)
+                    .map_or(0.0, |s| quantity.of(&s)),
+                (Unknown::CatchFrontOpeningAngle, Some(shape)) => shape.catch_front_opening_angle,
+            };
         }
         Ok(fmi2Status::fmi2OK)
     }

@@ -4,28 +4,55 @@
 //! net file (no knot rows), are 0.
 
 use super::*;
+use crate::model::RowShape;
+
+/// What a profile output reports of its station's row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Quantity {
+    X,
+    Radius,
+    OpeningAngle,
+}
+
+impl Quantity {
+    /// This quantity of `shape` (a row's shape or its change).
+    pub(super) fn of(self, shape: &RowShape) -> f64 {
+        match self {
+            Quantity::X => shape.x,
+            Quantity::Radius => shape.radius,
+            Quantity::OpeningAngle => shape.opening_angle,
+        }
+    }
+}
+
+/// The quantity and the (1-based) station of a profile output, None for another output.
+pub(super) fn profile_station(output: Output) -> Option<(Quantity, usize)> {
+    let name = output.variable().name;
+    let (quantity, station) = name
+        .strip_prefix("profile.")?
+        .strip_suffix(']')?
+        .split_once('[')?;
+    let quantity = match quantity {
+        "x" => Quantity::X,
+        "radius" => Quantity::Radius,
+        "openingAngle" => Quantity::OpeningAngle,
+        _ => return None,
+    };
+    Some((quantity, station.parse().ok()?))
+}
 
 impl Instance {
+    /// The number of profile stations (the `profile.stations` parameter).
+    pub(super) fn profile_stations(&self) -> usize {
+        usize::try_from(self.integer(Parameter::ProfileStations.index())).unwrap_or(0)
+    }
+
     /// The value of the profile output `output` (`profile.<quantity>[<station>]`).
     pub(super) fn profile_output(&self, output: Output) -> Value {
         let built = self.built.as_ref().expect("prepare_get checked");
-        let name = output.variable().name;
-        let (quantity, station) = name
-            .strip_prefix("profile.")
-            .and_then(|rest| rest.strip_suffix(']'))
-            .and_then(|rest| rest.split_once('['))
-            .and_then(|(q, s)| Some((q, s.parse::<usize>().ok()?)))
+        let (quantity, station) = profile_station(output)
             .expect("profile outputs are named profile.<quantity>[<station>]");
-        let stations =
-            usize::try_from(self.integer(Parameter::ProfileStations.index())).unwrap_or(0);
-        let Some(shape) = built.scene.station_shape(stations, station) else {
-            return Value::Real(0.0);
-        };
-        Value::Real(match quantity {
-            "x" => shape.x,
-            "radius" => shape.radius,
-            "openingAngle" => shape.opening_angle,
-            other => unreachable!("no profile quantity {other}"),
-        })
+        let shape = built.scene.station_shape(self.profile_stations(), station);
+        Value::Real(shape.map_or(0.0, |s| quantity.of(&s)))
     }
 }
