@@ -360,3 +360,38 @@ fn the_equilibrium_tends_to_the_stiffness_free_one_as_k_b_vanishes() {
         "offsets {offsets:?}"
     );
 }
+
+/// The corners of every family are mirror images of each other in z = 0 (what lets a scene
+/// with knot bending be solved on the half net), and a node map that is not a symmetry of the
+/// corners is told apart: two knots of different rows swapped.
+#[test]
+fn the_corners_are_mapped_onto_corners_by_the_mirror_and_by_nothing_else() {
+    for mesh in [
+        MeshType::Diamond,
+        MeshType::T90 { knot_side: 0.01 },
+        MeshType::Square,
+    ] {
+        let spec = CodendSpec {
+            meshes_around: 8,
+            meshes_along: 4,
+            mesh_side: 0.05,
+        };
+        let r = 0.6 * mesh.max_opening_radius(&spec);
+        let codend = Codend::with_mesh(spec, mesh, Opening::Ellipse { a: r, b: 0.7 * r }).unwrap();
+        let bending = KnotBending::new(&codend.net, &codend.corners, 1e-3).unwrap();
+        let mirror = codend::net::Mirror::of(&codend.net).expect("mirror symmetric");
+        assert!(bending.is_mapped_by(|i| mirror.image(i)), "{}", mesh.name());
+        assert!(bending.is_mapped_by(|i| i), "{}: the identity", mesh.name());
+        let (a, b) = (codend.knots_per_row() + 1, 2 * codend.knots_per_row() + 3);
+        let swapped = |i: usize| {
+            if i == a {
+                b
+            } else if i == b {
+                a
+            } else {
+                i
+            }
+        };
+        assert!(!bending.is_mapped_by(swapped), "{}: a swap", mesh.name());
+    }
+}

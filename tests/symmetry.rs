@@ -6,7 +6,7 @@
 mod common;
 
 use codend::model::{KnotBending, LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
-use codend::net::{reflect, Codend, CodendSpec, Mirror, NetFile, Opening};
+use codend::net::{reflect, Codend, CodendSpec, MeshType, Mirror, NetFile, Opening};
 use codend::scene::{
     CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
 };
@@ -239,8 +239,9 @@ fn the_folded_energy_is_the_whole_nets_on_every_net_size() {
 
 #[test]
 fn a_folded_energy_with_knot_bending_keeps_its_bending_hessian() {
-    // Scenes never fold an energy with knot bending (`usable_mirror`), but the energy itself
-    // may be folded: its Hessian must then carry the corners' bending as its gradient does.
+    // A scene with knot bending folds its energy where the corners are mirror images
+    // (`usable_mirror`): the folded Hessian must then carry the corners' bending as its
+    // gradient does.
     let codend = Codend::new(common::small_spec(), ELLIPSE).unwrap();
     let net = &codend.net;
     let bending = KnotBending::new(net, &codend.corners, 0.01).expect("valid corners");
@@ -446,6 +447,66 @@ fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
         assert!(
             gap <= 1e-9 * size,
             "direction {d:?}: {gap:e} against {size:e}"
+        );
+    }
+}
+
+/// Knot bending keeps the mirror (every family's corners are mirror images of each other): its
+/// scenes are reduced, and reach the whole net's equilibrium, cold and along warm steps, and
+/// the tangent across the plane (on the reversed half) is the whole net's. Bending is not
+/// convex, so this is a check, not a consequence: from the same symmetric start both solves
+/// reach the same symmetric equilibrium.
+#[test]
+fn a_scene_with_knot_bending_solves_the_half_net_to_the_full_nets_equilibrium() {
+    for (mesh, k_b) in [
+        (MeshType::Diamond, 1e-3),
+        (MeshType::T90 { knot_side: 0.01 }, 1e-5),
+        (MeshType::Square, 1e-3),
+    ] {
+        let solve = |symmetry| {
+            let mut c = config(LoadModel::paper(), 0.0, yawed(5.0, 1.0), symmetry);
+            c.mesh = mesh;
+            c.opening_stiffness = k_b;
+            let reach = mesh.max_opening_radius(&common::small_spec());
+            c.opening = Opening::Ellipse {
+                a: 0.6 * reach,
+                b: 0.45 * reach,
+            };
+            // The bent ellipses take a few hundred Newton iterations (README, Mesh families).
+            c.solver.max_iterations = 1000;
+            Scene::new(&c, None).unwrap_or_else(|e| panic!("{}: {e}", mesh.name()))
+        };
+        let (mut half, mut whole) = (solve(Symmetry::Auto), solve(Symmetry::Off));
+        let name = mesh.name();
+        assert!(half.last_report().mirrored, "{name}: not reduced");
+        assert!(!whole.last_report().mirrored);
+        let gap = largest_gap(half.positions(), whole.positions());
+        assert!(gap <= SAME_EQUILIBRIUM, "{name}: {gap:e} m apart");
+        for k in 1..=2 {
+            let inputs = Inputs {
+                flow: yawed(5.0 + 2.0 * k as f64, 1.0 + 0.05 * k as f64),
+                ..half.inputs()
+            };
+            half.update(inputs).unwrap();
+            whole.update(inputs).unwrap();
+            assert!(half.last_report().mirrored, "{name} step {k}");
+            let gap = largest_gap(half.positions(), whole.positions());
+            assert!(gap <= SAME_EQUILIBRIUM, "{name} step {k}: {gap:e} m apart");
+        }
+        let across = Inputs {
+            flow: Vector3::new(0.0, 0.0, 0.1),
+            ..Inputs::no_change()
+        };
+        let (a, b) = (
+            half.tangent(&across).unwrap(),
+            whole.tangent(&across).unwrap(),
+        );
+        let size = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        // As in the tangent test above: both to 1e-12 relative at equilibria ~1e-9 m apart.
+        let gap = largest_gap(&a, &b);
+        assert!(
+            gap <= 1e-9 * size,
+            "{name} across the plane: {gap:e} against {size:e}"
         );
     }
 }

@@ -166,6 +166,27 @@ impl KnotBending {
         &self.corners
     }
 
+    /// Whether the node map `image` (a symmetry of the net) maps every corner onto a corner
+    /// with the same rest angle: its knot onto the other's knot and its two far ends onto the
+    /// other's, in either order. Then the bending energy keeps the symmetry.
+    pub fn is_mapped_by(&self, image: impl Fn(usize) -> usize) -> bool {
+        let key =
+            |knot: usize, [a, b]: [usize; 2], rest: f64| (knot, a.min(b), a.max(b), rest.to_bits());
+        let mut own: Vec<_> = self
+            .corners
+            .iter()
+            .map(|c| key(c.knot, c.ends, c.rest_angle))
+            .collect();
+        let mut mapped: Vec<_> = self
+            .corners
+            .iter()
+            .map(|c| key(image(c.knot), c.ends.map(&image), c.rest_angle))
+            .collect();
+        own.sort_unstable();
+        mapped.sort_unstable();
+        own == mapped
+    }
+
     /// The twine vectors from the knot of `corner`, m, given the net's twine vectors.
     pub(crate) fn arms(
         corner: &BentCorner,

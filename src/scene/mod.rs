@@ -209,7 +209,7 @@ impl Scene {
             _ => TotalEnergy::new(net, config.law.clone(), SlackStiffness::default()),
         };
         let n = net.nodes.len();
-        let mirror = symmetry::usable_mirror(s.symmetry, net, energy.bending().is_some());
+        let mirror = symmetry::usable_mirror(s.symmetry, net, energy.bending());
         let mut scene = Scene {
             settings: config.solver,
             loads,

@@ -14,6 +14,7 @@
 //! symmetric equilibrium the Jacobian maps each half onto itself (`tangent.rs`).
 
 use super::{Inputs, Scene, Symmetry};
+use crate::model::KnotBending;
 use crate::net::{reflect, Mirror};
 use nalgebra::Vector3;
 
@@ -22,15 +23,17 @@ use nalgebra::Vector3;
 const ROUNDING: f64 = 1e-12;
 
 /// The mirror symmetry the scene may use: the net's, unless the settings turn it off or the
-/// mesh-opening stiffness is on (its corners' symmetry is not checked).
+/// mesh-opening stiffness's corners are not mirror images of each other.
 pub(super) fn usable_mirror(
     symmetry: Symmetry,
     net: &crate::net::Net,
-    bending: bool,
+    bending: Option<&KnotBending>,
 ) -> Option<Mirror> {
     match symmetry {
-        Symmetry::Auto if !bending => Mirror::of(net),
-        _ => None,
+        Symmetry::Auto => {
+            Mirror::of(net).filter(|m| bending.is_none_or(|b| b.is_mapped_by(|i| m.image(i))))
+        }
+        Symmetry::Off => None,
     }
 }
 
