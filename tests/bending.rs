@@ -395,3 +395,56 @@ fn the_corners_are_mapped_onto_corners_by_the_mirror_and_by_nothing_else() {
         assert!(!bending.is_mapped_by(swapped), "{}: a swap", mesh.name());
     }
 }
+
+/// A twine whose chord shrinks below half its rest length carries no bending (README, *Mesh
+/// families*): on a T90 net whose first knot bar is collapsed to 1e-10 of its length, the
+/// bending force on its ends stays of the order of k_b over a mesh side, where with the
+/// unweighted angle it would be k_b over the bar's length, 1e10 times more.
+#[test]
+fn a_twine_that_shrinks_to_nothing_takes_its_corners_bending_with_it() {
+    let codend = small(MeshType::T90 { knot_side: 0.01 });
+    let mut rng = SmallRng::seed_from_u64(3);
+    let mut shape = random_shape(&codend, &mut rng);
+    // The first free knot bar (T90 ids: bar (r, c) has ends 2(rN + c) and 2(rN + c) + 1).
+    let n = codend.spec.meshes_around;
+    let (low, high) = (2 * n, 2 * n + 1);
+    let bar = codend
+        .net
+        .twines
+        .iter()
+        .find(|t| (t.a, t.b) == (low, high) || (t.a, t.b) == (high, low));
+    let bar = bar.expect("the bar of row 1, column 0");
+    shape[high] = shape[low] + (shape[high] - shape[low]).normalize() * (1e-10 * bar.rest_length);
+    let (with, without) = energies(&codend, &shape, weak_law());
+    let g = bending_gradient(&with, &without, &vec![0.0; with.dim()]);
+    let largest = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Every other corner's arm is at least half a bar long (or it fades too): k_b · π over
+    // half a bar, times the few corners at a knot.
+    let bound = 8.0 * K_B * PI / (0.5 * bar.rest_length);
+    assert!(
+        largest.is_finite() && largest <= bound,
+        "{largest:e} N against {bound:e} N"
+    );
+}
+
+/// The fade of a slack twine's bending is exercised by the derivative tests above: their
+/// random shapes put arms between half and all of their rest length.
+#[test]
+fn the_random_shapes_have_arms_in_the_fade() {
+    let mut rng = SmallRng::seed_from_u64(14);
+    for mesh in families() {
+        let codend = small(mesh);
+        let shape = random_shape(&codend, &mut rng);
+        let fading = codend
+            .corners
+            .iter()
+            .flat_map(|c| c.twines)
+            .filter(|&t| {
+                let twine = codend.net.twines[t];
+                let stretch = (shape[twine.b] - shape[twine.a]).norm() / twine.rest_length;
+                (0.5..1.0).contains(&stretch)
+            })
+            .count();
+        assert!(fading > 0, "{}: no arm in the fade", mesh.name());
+    }
+}

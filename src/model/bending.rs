@@ -1,8 +1,11 @@
 //! Mesh-opening stiffness: the twines of a real knot resist the change of the angle between
 //! them (FEMNET's mesh-opening stiffness, N·m/rad). At every mesh corner (two twines
-//! consecutive around a knot, `net::Corner`) an energy `½ k_b (θ − θ0)²`, θ the angle between
-//! the two twines, θ0 its value in the unloaded netting; summed over the corners. Corners at the
-//! cod-end node (a gathered rope, not a knot) are not in the list.
+//! consecutive around a knot, `net::Corner`) an energy `½ k_b (θ − θ0)² w(t_a) w(t_b)`, θ the
+//! angle between the two twines, θ0 its value in the unloaded netting, `w` the fade of a slack
+//! twine's bending in its chord's stretch `t` ([`fade`]: 1 taut, 0 below half its length);
+//! summed over the corners. Corners at the cod-end node (a gathered rope, not a knot) are not
+//! in the list. The formulas below are of the angle; the fade's terms follow by the product
+//! rule (`corner_value_gradient`, `corner_stiffness`).
 //!
 //! With `a`, `b` the two twine vectors from the knot, `â = a/|a|`, `c = â·b̂`, `s = |â × b̂|`,
 //! `θ = atan2(s, c)`, the in-plane unit vectors `u_a = (b̂ − c â)/s`, `u_b = (â − c b̂)/s` and the
@@ -35,6 +38,8 @@ pub(crate) struct BentCorner {
     pub signs: [f64; 2],
     /// θ0, rad.
     pub rest_angle: f64,
+    /// Rest length of each twine, m.
+    pub rest_lengths: [f64; 2],
 }
 
 /// The mesh-opening stiffness of a net: its corners and `k_b`.
@@ -125,12 +130,14 @@ impl KnotBending {
                     twines: corner.twines,
                     signs: [0.0; 2],
                     rest_angle: corner.rest_angle,
+                    rest_lengths: [0.0; 2],
                 };
                 for (j, &t) in corner.twines.iter().enumerate() {
                     let twine = net
                         .twines
                         .get(t)
                         .ok_or_else(|| format!("corner at knot {}: no twine {t}", corner.knot))?;
+                    bent.rest_lengths[j] = twine.rest_length;
                     (bent.ends[j], bent.signs[j]) = if twine.a == corner.knot {
                         (twine.b, 1.0)
                     } else if twine.b == corner.knot {
@@ -198,20 +205,47 @@ impl KnotBending {
         ]
     }
 
-    /// `½ k_b (θ − θ0)²` of one corner, J.
-    pub(crate) fn corner_energy(&self, corner: &BentCorner, theta: f64) -> f64 {
-        let d = theta - corner.rest_angle;
-        0.5 * self.stiffness * d * d
-    }
-
-    /// The corner's energy gradient with respect to its arms, N: `k_b (θ − θ0) ∂θ/∂(a, b)`.
-    pub(crate) fn corner_gradient(
+    /// The corner's energy `½ k_b (θ − θ0)² w(|a|/l_a) w(|b|/l_b)` for arms `a`, `b` (m), J.
+    pub(crate) fn corner_energy(
         &self,
         corner: &BentCorner,
-        angle: &CornerAngle,
-    ) -> [Vector3<f64>; 2] {
-        let moment = self.stiffness * (angle.theta - corner.rest_angle);
-        [angle.da * moment, angle.db * moment]
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+    ) -> f64 {
+        let d = CornerAngle::of(a, b).0 - corner.rest_angle;
+        let ([wa, _, _], [wb, _, _]) = (
+            fade(a, corner.rest_lengths[0]),
+            fade(b, corner.rest_lengths[1]),
+        );
+        0.5 * self.stiffness * d * d * wa * wb
+    }
+
+    /// The corner's energy (J) and its gradient with respect to its arms (N); no gradient
+    /// where the corner is straight (the angle has no direction to change in).
+    pub(crate) fn corner_value_gradient(
+        &self,
+        corner: &BentCorner,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+    ) -> (f64, Option<[Vector3<f64>; 2]>) {
+        let (theta, angle) = CornerAngle::of(a, b);
+        let d = theta - corner.rest_angle;
+        let (fa, fb) = (
+            fade(a, corner.rest_lengths[0]),
+            fade(b, corner.rest_lengths[1]),
+        );
+        let k = self.stiffness;
+        let energy = 0.5 * k * d * d * fa[0] * fb[0];
+        let gradient = angle.map(|angle| {
+            let moment = k * d * fa[0] * fb[0];
+            let (ua, ub) = (a.normalize(), b.normalize());
+            let half = 0.5 * k * d * d;
+            [
+                angle.da * moment + ua * (half * fa[1] * fb[0]),
+                angle.db * moment + ub * (half * fa[0] * fb[1]),
+            ]
+        });
+        (energy, gradient)
     }
 
     /// The corner's exact energy Hessian over `[a end, b end, knot]` for arms `a`, `b`; None
@@ -226,10 +260,33 @@ impl KnotBending {
         let angle = angle?;
         let (taa, tab, tbb) = CornerAngle::second_derivatives(a, b);
         let k = self.stiffness;
-        let moment = k * (angle.theta - corner.rest_angle);
-        let haa = angle.da * angle.da.transpose() * k + taa * moment;
-        let hab = angle.da * angle.db.transpose() * k + tab * moment;
-        let hbb = angle.db * angle.db.transpose() * k + tbb * moment;
+        let d = angle.theta - corner.rest_angle;
+        let (fa, fb) = (
+            fade(a, corner.rest_lengths[0]),
+            fade(b, corner.rest_lengths[1]),
+        );
+        let w = fa[0] * fb[0];
+        // E = ½ k d² W, W = w_a w_b: ∇²E = k W (∇θ∇θᵀ + d ∇²θ) + k d (∇θ∇Wᵀ + ∇W∇θᵀ) + ½ k d² ∇²W.
+        let (ua, ub) = (a.normalize(), b.normalize());
+        let (la, lb) = (a.norm(), b.norm());
+        let wa = ua * (fa[1] * fb[0]);
+        let wb = ub * (fa[0] * fb[1]);
+        let identity = Matrix3::identity();
+        let waa =
+            (ua * ua.transpose() * fa[2] + (identity - ua * ua.transpose()) * (fa[1] / la)) * fb[0];
+        let wbb =
+            (ub * ub.transpose() * fb[2] + (identity - ub * ub.transpose()) * (fb[1] / lb)) * fa[0];
+        let wab = ua * ub.transpose() * (fa[1] * fb[1]);
+        let half = 0.5 * k * d * d;
+        let haa = (angle.da * angle.da.transpose() + taa * d) * (k * w)
+            + (angle.da * wa.transpose() + wa * angle.da.transpose()) * (k * d)
+            + waa * half;
+        let hab = (angle.da * angle.db.transpose() + tab * d) * (k * w)
+            + (angle.da * wb.transpose() + wa * angle.db.transpose()) * (k * d)
+            + wab * half;
+        let hbb = (angle.db * angle.db.transpose() + tbb * d) * (k * w)
+            + (angle.db * wb.transpose() + wb * angle.db.transpose()) * (k * d)
+            + wbb * half;
         let hba = hab.transpose();
         let ak = -haa - hab;
         let bk = -hba - hbb;
@@ -281,7 +338,7 @@ impl KnotBending {
             .iter()
             .map(|corner| {
                 let [a, b] = Self::arms(corner, twine);
-                self.corner_energy(corner, CornerAngle::of(&a, &b).0)
+                self.corner_energy(corner, &a, &b)
             })
             .sum()
     }
@@ -292,8 +349,7 @@ impl KnotBending {
         let twine = |t: usize| positions[net.twines[t].b] - positions[net.twines[t].a];
         for corner in &self.corners {
             let [a, b] = Self::arms(corner, twine);
-            if let (_, Some(angle)) = CornerAngle::of(&a, &b) {
-                let [ga, gb] = self.corner_gradient(corner, &angle);
+            if let (_, Some([ga, gb])) = self.corner_value_gradient(corner, &a, &b) {
                 out[corner.ends[0]] += ga;
                 out[corner.ends[1]] += gb;
                 out[corner.knot] -= ga + gb;
@@ -320,4 +376,30 @@ mod tests {
         assert!(CornerAngle::of(&a, &(a * 3.0)).1.is_none());
         assert!(CornerAngle::of(&a, &(-a)).1.is_none());
     }
+}
+
+/// Below this fraction of its rest length a twine's chord carries no bending: see [`fade`].
+const FADED: f64 = 0.5;
+
+/// The weight `w(t)` of a corner's bending for an arm `arm` (m) of rest length `rest` (m),
+/// `t = |arm| / rest`, and its first two derivatives in `|arm|` ([w, dw/d|arm|, d²w/d|arm|²]):
+/// 1 for a taut twine (t ≥ 1), 0 below [`FADED`], the quintic smoothstep in between (C²). The
+/// chord of a slack twine does not show the twine's direction at the knot, and a twine that
+/// shrinks to nothing would otherwise make its corner's bending force (k_b over its length)
+/// grow without bound (measured on a T90 sector at k_b = 1e-3 N·m/rad: knot bars at 1e-10 of
+/// their length, 436 N against loads of 0.03 N a knot).
+fn fade(arm: &Vector3<f64>, rest: f64) -> [f64; 3] {
+    let t = arm.norm() / rest;
+    if t >= 1.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    if t <= FADED {
+        return [0.0, 0.0, 0.0];
+    }
+    let width = (1.0 - FADED) * rest;
+    let s = (t - FADED) / (1.0 - FADED);
+    let w = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+    let dw = 30.0 * s * s * (1.0 - s) * (1.0 - s) / width;
+    let ddw = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (width * width);
+    [w, dw, ddw]
 }

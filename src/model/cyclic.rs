@@ -13,7 +13,7 @@
 //! rotations (`J_gᵀ g_g`, `J_gᵀ H_gh J_h`, `J` the rotation, or `e_x` for the cod-end node).
 //! Model only: the scene drives it with its Newton (`scene/sector_guess.rs`).
 
-use super::bending::{CornerAngle, KnotBending};
+use super::bending::KnotBending;
 use super::energy::{twine_stiffness, SlackStiffness};
 use super::law::TwineLaw;
 use crate::net::Codend;
@@ -261,7 +261,7 @@ impl CyclicSector {
                 .iter()
                 .map(|c| {
                     let (arm_a, arm_b) = (x[c.ends[0]] - x[c.knot], x[c.ends[1]] - x[c.knot]);
-                    b.corner_energy(c, CornerAngle::of(&arm_a, &arm_b).0)
+                    b.corner_energy(c, &arm_a, &arm_b)
                 })
                 .sum()
         });
@@ -287,10 +287,9 @@ impl CyclicSector {
         if let Some(b) = &self.bending {
             for c in b.corners() {
                 let (arm_a, arm_b) = (x[c.ends[0]] - x[c.knot], x[c.ends[1]] - x[c.knot]);
-                let (theta, angle) = CornerAngle::of(&arm_a, &arm_b);
-                energy += b.corner_energy(c, theta);
-                if let Some(angle) = angle {
-                    let [ga, gb] = b.corner_gradient(c, &angle);
+                let (value, gradient) = b.corner_value_gradient(c, &arm_a, &arm_b);
+                energy += value;
+                if let Some([ga, gb]) = gradient {
                     force[c.ends[0]] += ga;
                     force[c.ends[1]] += gb;
                     force[c.knot] -= ga + gb;

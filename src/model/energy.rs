@@ -14,7 +14,7 @@
 //! Neighbours are the ends of a twine and, with the mesh-opening stiffness only, the two far
 //! ends of a corner's twines (neighbours of neighbours).
 
-use super::bending::{CornerAngle, KnotBending};
+use super::bending::KnotBending;
 use super::law::TwineLaw;
 use crate::net::Net;
 use nalgebra::{Matrix3, Vector3};
@@ -430,7 +430,7 @@ impl TotalEnergy {
         if let Some(b) = &self.bending {
             for corner in b.knots.corners() {
                 let [a, c] = KnotBending::arms(corner, |t| self.twine_vector(z, t));
-                elastic += b.knots.corner_energy(corner, CornerAngle::of(&a, &c).0);
+                elastic += b.knots.corner_energy(corner, &a, &c);
             }
         }
         elastic - self.load_work(z)

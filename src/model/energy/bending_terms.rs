@@ -2,7 +2,7 @@
 //! corners' slots in the unknowns and the Hessian pattern (built with the pattern).
 
 use super::{Bending, HessianSink, TotalEnergy, FIXED};
-use crate::model::bending::{CornerAngle, KnotBending};
+use crate::model::bending::KnotBending;
 
 impl TotalEnergy {
     /// Adds the bending gradient at `z` to `grad`; returns the bending energy, J.
@@ -10,10 +10,9 @@ impl TotalEnergy {
         let mut energy = 0.0;
         for (corner, slot) in b.knots.corners().iter().zip(&b.slots) {
             let [a, c] = KnotBending::arms(corner, |t| self.twine_vector(z, t));
-            let (theta, angle) = CornerAngle::of(&a, &c);
-            energy += b.knots.corner_energy(corner, theta);
-            let Some(angle) = angle else { continue };
-            let [ga, gc] = b.knots.corner_gradient(corner, &angle);
+            let (value, gradient) = b.knots.corner_value_gradient(corner, &a, &c);
+            energy += value;
+            let Some([ga, gc]) = gradient else { continue };
             for (u, g) in slot.unknowns.into_iter().zip([ga, gc, -(ga + gc)]) {
                 if u != FIXED {
                     grad[3 * u] += g.x;

@@ -3,7 +3,7 @@
 //! motion of every node (the tangent of the equilibrium path).
 
 use super::{TotalEnergy, FIXED};
-use crate::model::bending::{CornerAngle, KnotBending};
+use crate::model::bending::KnotBending;
 use nalgebra::{Matrix3, Vector3};
 
 impl TotalEnergy {
@@ -53,8 +53,7 @@ impl TotalEnergy {
                 for &(i, place) in &corners {
                     let corner = &b.knots.corners()[i];
                     let [a, c] = KnotBending::arms(corner, twine);
-                    if let (_, Some(angle)) = CornerAngle::of(&a, &c) {
-                        let [ga, gc] = b.knots.corner_gradient(corner, &angle);
+                    if let (_, Some([ga, gc])) = b.knots.corner_value_gradient(corner, &a, &c) {
                         residual += [ga, gc, -(ga + gc)][place];
                     }
                     if let Some(k) = b.knots.corner_stiffness(corner, &a, &c) {
