@@ -366,11 +366,7 @@ fn the_equilibrium_tends_to_the_stiffness_free_one_as_k_b_vanishes() {
 /// corners is told apart: two knots of different rows swapped.
 #[test]
 fn the_corners_are_mapped_onto_corners_by_the_mirror_and_by_nothing_else() {
-    for mesh in [
-        MeshType::Diamond,
-        MeshType::T90 { knot_side: 0.01 },
-        MeshType::Square,
-    ] {
+    for mesh in families() {
         let spec = CodendSpec {
             meshes_around: 8,
             meshes_along: 4,

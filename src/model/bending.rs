@@ -213,11 +213,8 @@ impl KnotBending {
         b: &Vector3<f64>,
     ) -> f64 {
         let d = CornerAngle::of(a, b).0 - corner.rest_angle;
-        let ([wa, _, _], [wb, _, _]) = (
-            fade(a, corner.rest_lengths[0]),
-            fade(b, corner.rest_lengths[1]),
-        );
-        0.5 * self.stiffness * d * d * wa * wb
+        let (fa, fb) = corner.fades(a, b);
+        0.5 * self.stiffness * d * d * fa[0] * fb[0]
     }
 
     /// The corner's energy (J) and its gradient with respect to its arms (N); no gradient
@@ -230,10 +227,7 @@ impl KnotBending {
     ) -> (f64, Option<[Vector3<f64>; 2]>) {
         let (theta, angle) = CornerAngle::of(a, b);
         let d = theta - corner.rest_angle;
-        let (fa, fb) = (
-            fade(a, corner.rest_lengths[0]),
-            fade(b, corner.rest_lengths[1]),
-        );
+        let (fa, fb) = corner.fades(a, b);
         let k = self.stiffness;
         let energy = 0.5 * k * d * d * fa[0] * fb[0];
         let gradient = angle.map(|angle| {
@@ -261,10 +255,7 @@ impl KnotBending {
         let (taa, tab, tbb) = CornerAngle::second_derivatives(a, b);
         let k = self.stiffness;
         let d = angle.theta - corner.rest_angle;
-        let (fa, fb) = (
-            fade(a, corner.rest_lengths[0]),
-            fade(b, corner.rest_lengths[1]),
-        );
+        let (fa, fb) = corner.fades(a, b);
         let w = fa[0] * fb[0];
         // E = ½ k d² W, W = w_a w_b: ∇²E = k W (∇θ∇θᵀ + d ∇²θ) + k d (∇θ∇Wᵀ + ∇W∇θᵀ) + ½ k d² ∇²W.
         let (ua, ub) = (a.normalize(), b.normalize());
@@ -358,26 +349,6 @@ impl KnotBending {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::f64::consts::PI;
-
-    #[test]
-    fn angle_and_gradient_of_a_right_angle() {
-        let (a, b) = (Vector3::new(2.0, 0.0, 0.0), Vector3::new(0.0, 0.5, 0.0));
-        let (theta, angle) = CornerAngle::of(&a, &b);
-        assert!((theta - PI / 2.0).abs() < 1e-15);
-        let angle = angle.unwrap();
-        // Moving a's tip towards b by δ closes the angle by δ/|a|: ∂θ/∂a = −ŷ/2.
-        assert!((angle.da - Vector3::new(0.0, -0.5, 0.0)).norm() < 1e-15);
-        assert!((angle.db - Vector3::new(-2.0, 0.0, 0.0)).norm() < 1e-15);
-        // Straight corners have no gradient.
-        assert!(CornerAngle::of(&a, &(a * 3.0)).1.is_none());
-        assert!(CornerAngle::of(&a, &(-a)).1.is_none());
-    }
-}
-
 /// Below this fraction of its rest length a twine's chord carries no bending: see [`fade`].
 const FADED: f64 = 0.5;
 
@@ -402,4 +373,31 @@ fn fade(arm: &Vector3<f64>, rest: f64) -> [f64; 3] {
     let dw = 30.0 * s * s * (1.0 - s) * (1.0 - s) / width;
     let ddw = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (width * width);
     [w, dw, ddw]
+}
+
+impl BentCorner {
+    /// The fades ([`fade`]) of the corner's two arms `a`, `b` (m).
+    fn fades(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> ([f64; 3], [f64; 3]) {
+        (fade(a, self.rest_lengths[0]), fade(b, self.rest_lengths[1]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn angle_and_gradient_of_a_right_angle() {
+        let (a, b) = (Vector3::new(2.0, 0.0, 0.0), Vector3::new(0.0, 0.5, 0.0));
+        let (theta, angle) = CornerAngle::of(&a, &b);
+        assert!((theta - PI / 2.0).abs() < 1e-15);
+        let angle = angle.unwrap();
+        // Moving a's tip towards b by δ closes the angle by δ/|a|: ∂θ/∂a = −ŷ/2.
+        assert!((angle.da - Vector3::new(0.0, -0.5, 0.0)).norm() < 1e-15);
+        assert!((angle.db - Vector3::new(-2.0, 0.0, 0.0)).norm() < 1e-15);
+        // Straight corners have no gradient.
+        assert!(CornerAngle::of(&a, &(a * 3.0)).1.is_none());
+        assert!(CornerAngle::of(&a, &(-a)).1.is_none());
+    }
 }
