@@ -2,12 +2,17 @@
 //! numeric factorisation and solve, for faer's supernodal and simplicial factorisations with
 //! the scalar AMD ordering and with AMD on the 3×3 node blocks. Medians of repeated runs.
 //!
+//! Then faer's two factorisations (and its own choice between them) on the Hessians the
+//! solver factorises: three nets, each whole, folded on the mirror in z = 0 (a half) and on
+//! both mirrors (a quarter), at the equilibrium on the 0.8 m circle at 1 m/s.
+//!
 //! `cargo bench --bench cholesky` (env `CODEND_BENCH_REPEATS`, default 9, or 3 with
 //! `CODEND_BENCH_QUICK=1`). Prints a Markdown section and writes it to `target/bench/cholesky.md`.
 
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
-use codend::scene::{Scene, SceneConfig};
-use codend::solver::SparseCholesky;
+use codend::net::{CodendSpec, Mirror, Opening};
+use codend::scene::{NetSource, Scene, SceneConfig};
+use codend::solver::{SparseCholesky, Variant};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -95,8 +100,116 @@ fn main() {
         )
         .unwrap();
     }
+    variants(&mut md, repeats);
     print!("{md}");
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench");
     std::fs::create_dir_all(&dir).expect("target/bench");
     std::fs::write(dir.join("cholesky.md"), &md).expect("write");
+}
+
+/// Numeric factorisation and solve times of each of faer's variants on the Hessians of three
+/// nets, whole and folded.
+fn variants(md: &mut String, repeats: usize) {
+    writeln!(
+        md,
+        "\n### Supernodal or simplicial: the factorisations the solver runs\n\n\
+         Each net at its equilibrium on the 0.8 m circle (the 20×10 net on a 0.4 m one) at \
+         1 m/s under the paper's loads; its Hessian whole, folded on the mirror in z = 0 \
+         (half) and on both mirrors (quarter). Numeric factorisation and one solve, medians \
+         of {repeats}; `auto` is faer's own choice (by flops per factor entry).\n\n\
+         | net | reduction | unknowns | auto picks | supernodal numeric ms | simplicial numeric ms | supernodal solve ms | simplicial solve ms |\n\
+         |---|---|---|---|---|---|---|---|"
+    )
+    .unwrap();
+    let nets = [
+        (
+            "20×10",
+            CodendSpec {
+                meshes_around: 20,
+                meshes_along: 10,
+                mesh_side: 0.1,
+            },
+            0.4,
+        ),
+        (
+            "50×26",
+            CodendSpec {
+                meshes_around: 50,
+                meshes_along: 26,
+                mesh_side: 0.1,
+            },
+            0.8,
+        ),
+        ("paper 100×52", CodendSpec::paper(), 0.8),
+    ];
+    for (label, spec, radius) in nets {
+        let config = SceneConfig {
+            net: NetSource::Codend(spec),
+            opening: Opening::Ellipse {
+                a: radius,
+                b: radius,
+            },
+            ..Default::default()
+        };
+        let scene = Scene::new(&config, None).expect("the circle solves");
+        let codend = scene.codend().expect("cod-end");
+        let net = scene.net();
+        let radial: Vec<_> = (0..net.nodes.len())
+            .map(|i| codend.radial_direction(i))
+            .collect();
+        let mut loads = vec![Vector3::zeros(); radial.len()];
+        LoadModel::paper().nodal_loads(net, &radial, Vector3::x(), &mut loads);
+        let mirrors: Vec<Mirror> = [2, 1]
+            .into_iter()
+            .map(|axis| Mirror::in_plane(net, axis).expect("an even diamond net is symmetric"))
+            .collect();
+        for (reduction, kept) in [("whole", 0), ("half", 1), ("quarter", 2)] {
+            let mut energy = TotalEnergy::new(net, scene.law().clone(), SlackStiffness::default());
+            energy.set_mirrors(&mirrors[..kept]);
+            energy.set_reference(scene.positions());
+            energy.set_loads(&loads);
+            let z = vec![0.0; energy.dim()];
+            let pattern = energy.pattern().clone();
+            let mut values = vec![0.0; pattern.row_idx.len()];
+            energy.hessian_values(&z, &mut values);
+            let analyse = |variant| {
+                SparseCholesky::with_variant(
+                    pattern.dim,
+                    &pattern.col_ptr,
+                    &pattern.row_idx,
+                    1,
+                    usize::MAX,
+                    variant,
+                )
+                .expect("pattern")
+            };
+            let auto = if analyse(Variant::Auto).is_supernodal() {
+                "supernodal"
+            } else {
+                "simplicial"
+            };
+            let mut times = Vec::new();
+            for variant in [Variant::Supernodal, Variant::Simplicial] {
+                let mut chol = analyse(variant);
+                let (mut numeric, mut solve) = (Vec::new(), Vec::new());
+                for _ in 0..repeats {
+                    let t = Instant::now();
+                    chol.factorise(&values)
+                        .expect("positive definite at equilibrium");
+                    numeric.push(t.elapsed().as_secs_f64() * 1e3);
+                    let mut rhs = vec![1.0; pattern.dim];
+                    let t = Instant::now();
+                    chol.solve_in_place(&mut rhs);
+                    solve.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+                times.push((median(numeric), median(solve)));
+            }
+            writeln!(
+                md,
+                "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.3} | {:.3} |",
+                pattern.dim, times[0].0, times[1].0, times[0].1, times[1].1
+            )
+            .unwrap();
+        }
+    }
 }

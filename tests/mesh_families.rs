@@ -276,7 +276,9 @@ fn the_circle_under_axial_flow_is_axisymmetric_from_an_asymmetric_start() {
         let mut z: Vec<f64> = (0..energy.dim())
             .map(|_| rng.gen_range(-0.004..0.004))
             .collect();
-        let (report, _) = run_newton(&energy, &mut z, 1e-11, 500);
+        // Above the residual's rounding floor (16 ε · k1/l0 · extent ≈ 4e-11 N on this 0.2 m
+        // net, the scene's own floor): a tolerance below it is met or not by rounding luck.
+        let (report, _) = run_newton(&energy, &mut z, 1e-10, 500);
         assert!(
             report.termination.converged(),
             "{}: {report:?}",
@@ -284,8 +286,8 @@ fn the_circle_under_axial_flow_is_axisymmetric_from_an_asymmetric_start() {
         );
         let x = positions_of(&energy, &z);
         let spread = asymmetry(&codend, &x);
-        // The figure. Newton's last steps are quadratic: at a 1e-11 N residual the
-        // point is ~1e-11 m from the (unique, symmetric) minimiser per N/m of stiffness.
+        // The figure. Newton's last steps are quadratic: at a 1e-10 N residual the
+        // point is ~1e-10 m from the (unique, symmetric) minimiser per N/m of stiffness.
         assert!(spread <= 1e-9, "{}: asymmetry {spread:e} m", mesh.name());
     }
 }

@@ -303,8 +303,20 @@ fn assert_quadratic_tail(residuals: &[f64], what: &str) {
 
 #[test]
 fn newton_converges_quadratically_at_the_end() {
+    // At 3 m/s (9× the loads of 1 m/s) every twine is taut by at least 6.7e-5 at the
+    // equilibrium (measured), so the iterates of Newton's local regime do not cross the law's
+    // kink at t = 1 (where the Hessian jumps by k1/l0). At 1 m/s the least stretched twines of
+    // these small nets are within 8e-6 of it, and whether the last steps cross it was a
+    // matter of rounding: a change of factorisation (faer's simplicial to its supernodal one)
+    // made the circle's tail one linear step longer.
     for opening in [ellipse(), circle()] {
-        let (_, energy) = small_codend_energy(opening, SlackStiffness::default());
+        let codend = Codend::new(common::small_spec(), opening).unwrap();
+        let energy = common::codend_energy(
+            &codend,
+            &codend::model::LoadModel::paper(),
+            Vector3::new(3.0, 0.0, 0.0),
+            SlackStiffness::default(),
+        );
         let mut z = vec![0.0; energy.dim()];
         let (report, residuals) = newton(&energy, &mut z, &pure_newton(1e-11, 200));
         assert_eq!(report.termination, Termination::Converged, "{report:?}");

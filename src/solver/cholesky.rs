@@ -6,11 +6,11 @@
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
-use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::{amd, SupernodalThreshold};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use std::fmt;
@@ -51,6 +51,22 @@ impl fmt::Display for CholeskyError {
 /// Right-hand sides at most per [`SparseCholesky::solve_columns_in_place`] (its workspace is
 /// sized for them): the six inputs of a sensitivity matrix.
 pub const MAX_COLUMNS: usize = 6;
+
+/// Which of faer's factorisations to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// Faer's own choice, by the ratio of the factorisation's flops to the factor's entries.
+    Auto,
+    /// Dense blocks of columns with the same pattern, factorised by dense kernels.
+    Supernodal,
+    /// Column by column.
+    Simplicial,
+}
+
+/// The variant [`SparseCholesky::with_blocks_within`] uses: supernodal always. Faer's own
+/// choice takes the simplicial factorisation for the nets' quarter-folded Hessians, where it is
+/// measured slower (`cargo bench --bench cholesky`, README "Why faer").
+pub const DEFAULT_VARIANT: Variant = Variant::Supernodal;
 
 /// Factor storage for one sparsity pattern.
 pub struct SparseCholesky {
@@ -117,6 +133,18 @@ impl SparseCholesky {
         block: usize,
         allowed_bytes: usize,
     ) -> Result<Self, CholeskyError> {
+        Self::with_variant(dim, col_ptr, row_idx, block, allowed_bytes, DEFAULT_VARIANT)
+    }
+
+    /// As [`SparseCholesky::with_blocks_within`] with faer's factorisation `variant`.
+    pub fn with_variant(
+        dim: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        block: usize,
+        allowed_bytes: usize,
+        variant: Variant,
+    ) -> Result<Self, CholeskyError> {
         if col_ptr.len() != dim + 1 || col_ptr[dim] != row_idx.len() {
             return Err(CholeskyError::BadPattern(format!(
                 "{} column starts and {} rows for dimension {dim}",
@@ -153,7 +181,14 @@ impl SparseCholesky {
             pattern,
             Side::Lower,
             ordering,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: match variant {
+                    Variant::Auto => SupernodalThreshold::AUTO,
+                    Variant::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+                    Variant::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+                },
+                ..Default::default()
+            },
         )
         .map_err(|e| CholeskyError::BadPattern(format!("symbolic analysis: {e:?}")))?;
         let req = StackReq::any_of(&[
@@ -471,8 +506,8 @@ mod tests {
         );
     }
 
-    /// Several right-hand sides in one pass give each column what it gets alone, in double
-    /// and in single precision.
+    /// Several right-hand sides in one pass give each column what it gets alone (to rounding),
+    /// in double and in single precision.
     #[test]
     fn solves_several_columns_as_each_alone() {
         let n = 30;
@@ -501,12 +536,20 @@ mod tests {
             for (j, column) in b.chunks(n).enumerate() {
                 let mut alone = column.to_vec();
                 chol.solve_in_place(&mut alone);
-                // Column by column the triangular solves are the same operations.
-                assert_eq!(
-                    &together[j * n..(j + 1) * n],
-                    &alone[..],
-                    "{precision:?} column {j}"
-                );
+                // The supernodal solve blocks several columns differently from one (the same
+                // sums in another order): equal to the rounding of the factor's precision in a
+                // solve this well conditioned (κ ≤ 3), ε·n with a margin.
+                let bound = match precision {
+                    Precision::Double => 1e-14,
+                    Precision::Single => 1e-6,
+                };
+                let scale = alone.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                for (i, (a, b)) in together[j * n..(j + 1) * n].iter().zip(&alone).enumerate() {
+                    assert!(
+                        (a - b).abs() <= bound * scale,
+                        "{precision:?} column {j} row {i}: {a} against {b}"
+                    );
+                }
             }
         }
     }

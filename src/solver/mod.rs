@@ -22,7 +22,9 @@ mod shifted;
 
 pub use block_gmres::{BlockGmres, BlockOperator, BlockReport};
 pub use cg::{ConjugateGradient, ConjugateGradientParams, PaperStoppingRule};
-pub use cholesky::{CholeskyError, Precision, SparseCholesky, MAX_COLUMNS};
+pub use cholesky::{
+    CholeskyError, Precision, SparseCholesky, Variant, DEFAULT_VARIANT, MAX_COLUMNS,
+};
 pub use corrector::{Corrector, CorrectorParams, CorrectorWork, FactoredSystem};
 pub use gmres::{Gmres, GmresReport, LinearOperator};
 pub use line_search::LineSearchParams;
