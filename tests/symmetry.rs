@@ -5,35 +5,16 @@
 
 mod common;
 
-use codend::model::{KnotBending, LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
-use codend::net::{reflect, Codend, CodendSpec, MeshType, Mirror, NetFile, Opening};
-use codend::scene::{
-    CatchSettings, Inputs, NetSource, Scene, SceneConfig, SolverSettings, Symmetry,
+use codend::model::{KnotBending, LoadModel, Parity, TotalEnergy, TwineLaw};
+use codend::net::{reflect, Codend, MeshType, Mirror, NetFile, Opening};
+use codend::scene::{Inputs, NetSource, Scene, SceneConfig, Symmetry};
+use common::symmetric::{
+    assert_folded_is_whole, config, reduced_and_whole, ELLIPSE, EXACT, H, SAME_EQUILIBRIUM, TIGHT,
 };
 use common::{dense_hessian, fd_gradient, fd_hessian, gradient, largest_gap, small_codend_energy};
 use nalgebra::Vector3;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-
-/// Finite-difference step, m: the small net's twines are 5 cm, its displacements here 1 mm.
-const H: f64 = 1e-6;
-
-/// No slack-twine regularisation: the Hessian is then the exact second derivative.
-const EXACT: SlackStiffness = SlackStiffness {
-    axial_fraction: 0.0,
-    sideways_fraction: 0.0,
-};
-
-const ELLIPSE: Opening = Opening::Ellipse { a: 0.2, b: 0.14 };
-
-/// Solver tolerance of the scene comparisons, N.
-const TIGHT: f64 = 1e-9;
-
-/// How far two equilibria solved to `TIGHT` may be apart, m: each within 1e-9 N of the
-/// equilibrium, so within 2e-9 N × the compliance of the net's softest mode (the cod-end
-/// swinging sideways, of order 1 m/N on the small net under a yawed flow) of each other.
-/// Measured: at most 7e-10 m (Morison drag with the catch).
-const SAME_EQUILIBRIUM: f64 = 2e-9;
 
 /// The small cod-end on the ellipse and its (unfolded, unregularised) energy under the
 /// paper's loads at a flow yawed 20° in the x–y plane, referenced at the cone.
@@ -190,50 +171,9 @@ fn the_folded_energy_is_the_whole_nets_on_every_net_size() {
         (21, 11),
         (50, 26),
     ] {
-        // Meshes wide enough for the ellipse (perimeter ~1.1 m) to be reached: 2 N l0 = 2 m.
-        let spec = CodendSpec {
-            meshes_around: around,
-            meshes_along: along,
-            mesh_side: 1.0 / around as f64,
-        };
-        let codend = Codend::new(spec, ELLIPSE).unwrap();
-        let net = &codend.net;
-        let mirror = Mirror::of(net).expect("the cod-end on an ellipse is mirror symmetric");
-        let mut folded = TotalEnergy::new(net, TwineLaw::paper(), EXACT);
-        // Stretched along the axis, so that every twine is taut and pulls.
-        let stretched: Vec<_> = net
-            .nodes
-            .iter()
-            .map(|p| Vector3::new(1.3 * p.x, p.y, p.z))
-            .collect();
-        folded.set_reference(&stretched);
-        folded.set_mirror(Some(&mirror));
-        let mut rng = SmallRng::seed_from_u64(around as u64);
-        let z: Vec<f64> = (0..folded.dim())
-            .map(|_| rng.gen_range(-1e-3..1e-3))
-            .collect();
-        let p = common::positions_of(&folded, &z);
-        let mut full = TotalEnergy::new(net, TwineLaw::paper(), EXACT);
-        full.set_reference(&p);
-        let zero = vec![0.0; full.dim()];
-        let g_full = gradient(&full, &zero);
-        let largest = TotalEnergy::max_nodal_force(&g_full);
-        let (v_full, v_folded) = (full.value(&zero), folded.value(&z));
-        // Sums of the same ~100–1,000 terms in another order: rounding.
-        assert!(
-            (v_folded - v_full).abs() <= 1e-12 * v_full.abs(),
-            "{around}x{along}: value {v_folded} against {v_full}"
-        );
-        let mut per_node = vec![Vector3::zeros(); p.len()];
-        full.scatter(&g_full, &mut per_node);
-        let mut expected = vec![0.0; folded.dim()];
-        folded.gather(&per_node, 1.0, &mut expected);
-        for (j, (a, e)) in gradient(&folded, &z).iter().zip(&expected).enumerate() {
-            assert!(
-                (a - e).abs() <= 1e-12 * largest,
-                "{around}x{along}: folded gradient {j}: {a} against {e}"
-            );
-        }
+        assert_folded_is_whole(around, along, |net| {
+            vec![Mirror::of(net).expect("the cod-end on an ellipse is mirror symmetric")]
+        });
     }
 }
 
@@ -262,32 +202,6 @@ fn a_folded_energy_with_knot_bending_keeps_its_bending_hessian() {
     assert_hessian_of_the_gradient(&energy, &z, &g);
 }
 
-fn config(loads: LoadModel, blocked: f64, flow: Vector3<f64>, symmetry: Symmetry) -> SceneConfig {
-    SceneConfig {
-        net: NetSource::Codend(common::small_spec()),
-        opening: ELLIPSE,
-        loads,
-        flow: flow.into(),
-        catch: CatchSettings {
-            blocked_meshes: blocked,
-            ..Default::default()
-        },
-        solver: SolverSettings {
-            tolerance: TIGHT,
-            symmetry,
-            ..Default::default()
-        },
-        ..Default::default()
-    }
-}
-
-/// The same scene solved cold twice: on the symmetric half where it may (the default) and on
-/// the whole net (`Symmetry::Off`).
-fn half_and_whole(loads: LoadModel, blocked: f64, flow: Vector3<f64>) -> (Scene, Scene) {
-    let solve = |symmetry| Scene::new(&config(loads, blocked, flow, symmetry), None).unwrap();
-    (solve(Symmetry::Auto), solve(Symmetry::Off))
-}
-
 fn yawed(degrees: f64, speed: f64) -> Vector3<f64> {
     let yaw = degrees.to_radians();
     Vector3::new(speed * yaw.cos(), speed * yaw.sin(), 0.0)
@@ -302,7 +216,7 @@ fn a_symmetric_scene_solves_the_half_net_to_the_full_nets_equilibrium() {
         (LoadModel::morison(), 2.0, yawed(5.0, 1.0)),
     ];
     for (loads, blocked, flow) in cases {
-        let (half, whole) = half_and_whole(loads, blocked, flow);
+        let (half, whole) = reduced_and_whole(loads, blocked, flow);
         assert!(
             half.last_report().mirrored,
             "{loads:?} at {flow:?}: not reduced"
@@ -344,7 +258,7 @@ fn an_input_that_breaks_the_mirror_is_solved_on_the_full_net() {
     let mut rng = SmallRng::seed_from_u64(12);
     let symmetric = yawed(10.0, 1.0);
     // The whole net along the same inputs, never reduced.
-    let (mut scene, mut whole) = half_and_whole(LoadModel::paper(), 0.0, symmetric);
+    let (mut scene, mut whole) = reduced_and_whole(LoadModel::paper(), 0.0, symmetric);
     assert!(scene.last_report().mirrored);
     for _ in 0..3 {
         // A flow across the plane, of random size and sign.
@@ -407,7 +321,7 @@ fn a_warm_step_across_the_plane_from_a_reduced_equilibrium_is_the_whole_nets_ste
         Vector3::new(0.9, -0.1, -0.05),
     ] {
         let start = yawed(5.0, 1.0);
-        let (mut half, mut whole) = half_and_whole(LoadModel::morison(), 0.0, start);
+        let (mut half, mut whole) = reduced_and_whole(LoadModel::morison(), 0.0, start);
         let inputs = Inputs {
             flow,
             ..half.inputs()
@@ -423,7 +337,7 @@ fn a_warm_step_across_the_plane_from_a_reduced_equilibrium_is_the_whole_nets_ste
 #[test]
 fn the_tangent_of_a_reduced_scene_is_the_full_nets_in_every_direction() {
     let flow = yawed(15.0, 1.0);
-    let (mut half, mut whole) = half_and_whole(LoadModel::paper(), 0.0, flow);
+    let (mut half, mut whole) = reduced_and_whole(LoadModel::paper(), 0.0, flow);
     let directions = [
         Vector3::new(0.1, 0.0, 0.0),
         Vector3::new(0.0, 0.1, 0.0),

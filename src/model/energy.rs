@@ -347,8 +347,9 @@ impl TotalEnergy {
         // them (symmetric to rounding: a restored state is checked against them bit for bit).
         if let Some(f) = &self.fold {
             let unknown = &self.node_unknown;
-            f.mirror
-                .symmetrise_where(&mut self.reference, |i| unknown[i] != FIXED);
+            for mirror in &f.mirrors {
+                mirror.symmetrise_where(&mut self.reference, |i| unknown[i] != FIXED);
+            }
         }
         let positions = &self.reference;
         self.twine_reference.clear();

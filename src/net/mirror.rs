@@ -1,6 +1,8 @@
-//! The mirror symmetry of a net in the plane z = 0: an involution σ of the nodes that maps
-//! the net onto itself, twines onto twines of the same rest length and fixed nodes onto fixed
-//! nodes, with the node positions of the layout mirrored (`(x, y, z) → (x, y, −z)`).
+//! The mirror symmetries of a net in the planes z = 0 and y = 0: an involution σ of the nodes
+//! that maps the net onto itself, twines onto twines of the same rest length and fixed nodes
+//! onto fixed nodes, with the node positions of the layout mirrored (`(x, y, z) → (x, y, −z)`,
+//! or `(x, −y, z)`). The diamond net with an even number of meshes around has both; the two
+//! commute, and together they cut a symmetric scene to a quarter of its unknowns.
 //!
 //! Found from the net alone — positions matched to their mirror images, then the topology
 //! checked — so a net of any family (or from a file) has one exactly when it is mirror
@@ -14,10 +16,12 @@ use nalgebra::Vector3;
 /// another: the layout's positions come from trigonometric formulas, equal to rounding.
 const MATCH: f64 = 1e-9;
 
-/// The mirror map of a net's nodes in the plane z = 0.
+/// The mirror map of a net's nodes in a coordinate plane through the axis.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mirror {
     image: Vec<usize>,
+    /// The coordinate the mirror reverses: 1 (the plane y = 0) or 2 (z = 0).
+    axis: usize,
 }
 
 /// The mirror image of a vector in the plane z = 0.
@@ -26,9 +30,27 @@ pub fn reflect(v: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(v.x, v.y, -v.z)
 }
 
+/// The mirror image of a vector in the plane where coordinate `axis` is 0.
+#[inline]
+pub fn reflect_in(axis: usize, v: &Vector3<f64>) -> Vector3<f64> {
+    let mut m = *v;
+    m[axis] = -m[axis];
+    m
+}
+
 impl Mirror {
     /// The mirror symmetry of `net` in the plane z = 0, if it has one.
     pub fn of(net: &Net) -> Option<Mirror> {
+        Self::in_plane(net, 2)
+    }
+
+    /// The mirror symmetry of `net` in the plane where coordinate `axis` (1: y, 2: z) is 0,
+    /// if it has one.
+    pub fn in_plane(net: &Net, axis: usize) -> Option<Mirror> {
+        assert!(
+            axis == 1 || axis == 2,
+            "a mirror plane through the axis: y or z"
+        );
         let extent = net
             .nodes
             .iter()
@@ -58,7 +80,7 @@ impl Mirror {
         };
         let mut image = Vec::with_capacity(net.nodes.len());
         for p in &net.nodes {
-            let m = reflect(p);
+            let m = reflect_in(axis, p);
             let k = key(&m);
             let close = |j: &usize| (net.nodes[*j] - m).norm() <= 2.0 * cell;
             // Its own cell first; a rounding-sized difference may fall across a cell boundary.
@@ -72,7 +94,7 @@ impl Mirror {
             })?;
             image.push(found);
         }
-        let mirror = Mirror { image };
+        let mirror = Mirror { image, axis };
         mirror.maps_onto_itself(net).then_some(mirror)
     }
 
@@ -108,6 +130,17 @@ impl Mirror {
         self.image[i]
     }
 
+    /// The coordinate the mirror reverses: 1 (y) or 2 (z).
+    pub fn axis(&self) -> usize {
+        self.axis
+    }
+
+    /// The mirror image of the vector `v`.
+    #[inline]
+    pub fn reflect(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        reflect_in(self.axis, v)
+    }
+
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.image.len()
@@ -124,7 +157,7 @@ impl Mirror {
         positions
             .iter()
             .enumerate()
-            .map(|(i, p)| (p - reflect(&positions[self.image[i]])).norm())
+            .map(|(i, p)| (p - self.reflect(&positions[self.image[i]])).norm())
             .fold(0.0, f64::max)
     }
 
@@ -142,9 +175,9 @@ impl Mirror {
             if j < i || !which(i) {
                 continue;
             }
-            let mean = 0.5 * (positions[i] + reflect(&positions[j]));
+            let mean = 0.5 * (positions[i] + self.reflect(&positions[j]));
             positions[i] = mean;
-            positions[j] = reflect(&mean);
+            positions[j] = self.reflect(&mean);
         }
     }
 }
@@ -180,6 +213,22 @@ mod tests {
                 assert!(mirror.asymmetry(&net.nodes) < 1e-12, "{mesh:?} {around}");
             }
         }
+    }
+
+    #[test]
+    fn the_diamond_net_with_an_even_number_around_is_mirror_symmetric_in_y_too() {
+        let net = codend(MeshType::Diamond, 20);
+        let (y, z) = (
+            Mirror::in_plane(&net, 1).unwrap(),
+            Mirror::of(&net).unwrap(),
+        );
+        assert_eq!((y.axis(), z.axis()), (1, 2));
+        assert!(y.asymmetry(&net.nodes) < 1e-12);
+        // The two mirrors commute: together they are a group of four maps.
+        assert!((0..net.nodes.len()).all(|i| y.image(z.image(i)) == z.image(y.image(i))));
+        assert!((0..net.nodes.len()).any(|i| y.image(i) != z.image(i)));
+        // An odd number around puts no knot of a row at the mirror image in y of another.
+        assert!(Mirror::in_plane(&codend(MeshType::Diamond, 21), 1).is_none());
     }
 
     #[test]

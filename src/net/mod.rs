@@ -18,7 +18,7 @@ pub use codend::{Codend, CodendSpec, CONE_STRETCH};
 pub use error::NetError;
 pub use file::NetFile;
 pub use mesh::{Corner, Face, MeshType, OpeningMeasure};
-pub use mirror::{reflect, Mirror};
+pub use mirror::{reflect, reflect_in, Mirror};
 pub use opening::Opening;
 
 use nalgebra::Vector3;

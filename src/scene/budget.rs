@@ -543,12 +543,12 @@ impl Scene {
         Workspaces {
             newton: self.newton_bytes(),
             follower_factor: self.follower_factor_bytes(),
-            warm_factor: [&self.warm, &self.warm_odd]
+            warm_factor: [&self.warm, &self.warm_odd, &self.warm_odd_y]
                 .iter()
                 .filter_map(|w| w.as_ref().map(|w| w.factor_bytes()))
                 .reduce(usize::saturating_add),
             mirror_fold: self.energy.is_folded().then(|| self.energy.fold_bytes()),
-            derivative_blocks: [&self.warm, &self.warm_odd]
+            derivative_blocks: [&self.warm, &self.warm_odd, &self.warm_odd_y]
                 .iter()
                 .filter_map(|w| w.as_ref()?.block.as_ref().map(|b| b.bytes()))
                 .fold(0, u64::saturating_add),

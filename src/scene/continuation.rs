@@ -129,6 +129,7 @@ impl Scene {
         }
         self.state.positions = last;
         total.mirrored = self.energy.is_folded();
+        total.mirror_planes = self.energy.mirror_planes();
         self.iteration_budget = self.settings.max_iterations;
         total.substeps += 1;
         // The corrector takes steps along a path the predictor could extrapolate, and any

@@ -73,9 +73,11 @@ pub struct Scene {
     follower: Option<FollowerWorkspace>,
     /// The predictor–corrector's workspace and kept factorisation, built on the first warm step.
     warm: Option<WarmStep>,
-    /// The same for the mirror-reversed half of a symmetric scene's displacements: the tangent
-    /// in a direction across the plane (`tangent.rs`).
+    /// The same for the displacements the mirror in z = 0 of a symmetric scene reverses: the
+    /// tangent in a direction across the plane (`tangent.rs`).
     warm_odd: Option<WarmStep>,
+    /// The same for those the mirror in y = 0 reverses.
+    warm_odd_y: Option<WarmStep>,
     /// The recent equilibria along the input path (the predictor's).
     history: History,
     /// Scratch: the extrapolated positions before rescaling.
@@ -107,9 +109,10 @@ pub struct Scene {
     last_report: SolveReport,
     /// What the scene's parts take, for the memory limit of the workspaces built on demand.
     memory: MemoryEstimate,
-    /// The net's mirror symmetry in z = 0, if it has one and the settings allow its use
-    /// (`symmetry.rs`).
-    mirror: Option<crate::net::Mirror>,
+    /// The net's mirror symmetries in z = 0 and y = 0 (in that order) that it has and the
+    /// settings allow the use of (`symmetry.rs`), found on the first solve that needs them
+    /// (~5 ms on the paper net; a circle whose guess is its equilibrium does not).
+    mirrors: Option<Vec<crate::net::Mirror>>,
     /// Wall-clock deadline of the solve under way (`SolverSettings::max_seconds`).
     deadline: Option<std::time::Instant>,
 }
@@ -209,7 +212,6 @@ impl Scene {
             _ => TotalEnergy::new(net, config.law.clone(), SlackStiffness::default()),
         };
         let n = net.nodes.len();
-        let mirror = symmetry::usable_mirror(s.symmetry, net, energy.bending());
         let mut scene = Scene {
             settings: config.solver,
             loads,
@@ -219,6 +221,7 @@ impl Scene {
             follower: None,
             warm: None,
             warm_odd: None,
+            warm_odd_y: None,
             history: History::default(),
             predicted: Vec::with_capacity(n),
             tangent_for_any_change: false,
@@ -248,7 +251,7 @@ impl Scene {
                 false,
             ),
             memory,
-            mirror,
+            mirrors: None,
             deadline: None,
         };
         let outputs = scene.outputs_for(&scene.state.positions.clone(), &inputs)?;
@@ -351,9 +354,13 @@ impl Scene {
         if let Some(newton) = self.newton.as_mut() {
             newton.forget_factorisation();
         }
-        for warm in [self.warm.as_mut(), self.warm_odd.as_mut()]
-            .into_iter()
-            .flatten()
+        for warm in [
+            self.warm.as_mut(),
+            self.warm_odd.as_mut(),
+            self.warm_odd_y.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
         {
             warm.forget_factorisation();
         }

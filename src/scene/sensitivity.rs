@@ -204,20 +204,25 @@ impl Scene {
 
     /// Solves for the `needed` columns not `known` yet, by groups of inputs fixed whatever was
     /// asked (so that a column's bits do not depend on the order of the requests), each group
-    /// one lockstep solve with the factorisation of the equilibrium: the flow (x and y; with z
-    /// on the whole net), the opening (a and b), the catch; on a folded scene flow.z alone on
-    /// the reversed half, with its own factorisation. A master pays for the groups it asks
+    /// one lockstep solve with the factorisation of the equilibrium: the flow (x, y and z on
+    /// the whole net), the opening (a and b), the catch; on a folded scene the flow across each
+    /// mirror's plane (flow.z, and flow.y on a quarter) alone on the displacements that mirror
+    /// reverses, with its own factorisation. A master pays for the groups it asks
     /// (the door-spread loop: the opening's) and for all of them once.
     fn compute_columns(&mut self, needed: [bool; 6], known: [bool; 6]) -> Result<(), SceneError> {
         let (inputs, x) = (self.state.inputs, std::mem::take(&mut self.state.positions));
         // On the symmetric half when the equilibrium keeps the mirror, as `Scene::tangent`.
         self.choose_reduction(&inputs, &x);
-        let groups: &[&[usize]] = if self.energy.is_folded() {
-            &[&[0, 1], &[3, 4], &[5], &[2]]
-        } else {
-            &[&[0, 1, 2], &[3, 4], &[5]]
-        };
-        let result = self.solve_groups(&x, &inputs, groups, needed, known);
+        // The flow across a mirror's plane is a group of its own, on the displacements that
+        // mirror reverses.
+        let across: Vec<usize> = [2, 1]
+            .into_iter()
+            .filter(|&axis| self.energy.is_folded_in(axis))
+            .collect();
+        let flow: Vec<usize> = (0..3).filter(|j| !across.contains(j)).collect();
+        let mut groups: Vec<Vec<usize>> = vec![flow, vec![3, 4], vec![5]];
+        groups.extend(across.iter().map(|&j| vec![j]));
+        let result = self.solve_groups(&x, &inputs, &groups, needed, known);
         self.state.positions = x;
         let kept = self.sensitivities.as_mut().expect("set by the caller");
         for (j, column, shape) in result? {
@@ -236,7 +241,7 @@ impl Scene {
         &mut self,
         x: &[Vector3<f64>],
         inputs: &Inputs,
-        groups: &[&[usize]],
+        groups: &[Vec<usize>],
         needed: [bool; 6],
         known: [bool; 6],
     ) -> Result<Vec<(usize, [f64; 12], ShapeChange)>, SceneError> {

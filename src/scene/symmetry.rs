@@ -2,59 +2,95 @@
 //! symmetric in z = 0 (`net::Mirror`, found from the net itself) and the step's inputs keep
 //! that symmetry — the opening's fixed knots mirror images of each other, no flow across the
 //! plane, the loads at a symmetric shape mirror images too — the solve is over the symmetric
-//! displacements only (`model::TotalEnergy::set_mirror`): half the unknowns, and a sparse
-//! factorisation and triangular solves about half as dear or less. The equilibrium of such a
+//! displacements only (`model::TotalEnergy::set_mirrors`): half the unknowns, and a sparse
+//! factorisation and triangular solves about half as dear or less. Where the net is mirror
+//! symmetric in y = 0 too (the diamond net with an even number of meshes around) and the inputs
+//! keep both (an axial flow on an ellipse), the solve is over one node of each orbit of the
+//! two mirrors: a quarter of the unknowns. Each mirror is checked on its own: a flow yawed in
+//! the x–y plane keeps the one in z = 0, a flow in the x–z plane the one in y = 0. The equilibrium of such a
 //! scene is symmetric (dead loads: the energy is convex, its minimiser unique), so the reduced
 //! solve reaches the same one as the full solve; an input that breaks the symmetry (a flow
 //! with a z component, a tilted or asymmetric opening) is solved on the full net. Never
 //! assumed: checked on every solve, and the report says which was used (`mirrored`).
 //!
-//! The motion under an input change that breaks the symmetry (d/d flow.z, a tangent) is the
-//! solve on the other half, the displacements the mirror reverses (`Parity::Odd`): at a
-//! symmetric equilibrium the Jacobian maps each half onto itself (`tangent.rs`).
+//! The motion under an input change that breaks the symmetry (d/d flow.z or d/d flow.y, a
+//! tangent) is the solve on the displacements the mirror across it reverses (`Parity::Odd`,
+//! `Parity::OddInY`): at a symmetric equilibrium the Jacobian maps each part onto itself
+//! (`tangent.rs`).
 
 use super::{Inputs, Scene, Symmetry};
 use crate::model::KnotBending;
-use crate::net::{reflect, Mirror};
+use crate::net::Mirror;
 use nalgebra::Vector3;
 
 /// Relative asymmetry (to the largest value compared) below which positions or loads count as
 /// mirror images: they come from the same formulas at mirrored angles, equal to rounding.
 const ROUNDING: f64 = 1e-12;
 
-/// The mirror symmetry the scene may use: the net's, unless the settings turn it off or the
-/// mesh-opening stiffness's corners are not mirror images of each other.
-pub(super) fn usable_mirror(
+/// The mirror symmetries the scene may use: the net's in z = 0 and in y = 0 (in that order),
+/// unless the settings turn them off or the mesh-opening stiffness's corners are not mirror
+/// images of each other.
+pub(super) fn usable_mirrors(
     symmetry: Symmetry,
     net: &crate::net::Net,
     bending: Option<&KnotBending>,
-) -> Option<Mirror> {
+) -> Vec<Mirror> {
     match symmetry {
-        Symmetry::Auto => {
-            Mirror::of(net).filter(|m| bending.is_none_or(|b| b.is_mapped_by(|i| m.image(i))))
-        }
-        Symmetry::Off => None,
+        Symmetry::Auto => [2, 1]
+            .into_iter()
+            .filter_map(|axis| Mirror::in_plane(net, axis))
+            .filter(|m| bending.is_none_or(|b| b.is_mapped_by(|i| m.image(i))))
+            .collect(),
+        Symmetry::Off => Vec::new(),
     }
 }
 
 impl Scene {
-    /// Solves the next step on the symmetric half when `target` keeps the mirror symmetry, on
-    /// the whole net otherwise; a change of either drops the workspaces sized for the other
-    /// (they are rebuilt on use). The opening must already be at the target's size; the loads
-    /// are compared at `shape` (m per node) made symmetric.
+    /// Solves the next step on the part of the net the mirrors `target` keeps leave (a half or
+    /// a quarter), on the whole net if it keeps none; a change of the reduction drops the
+    /// workspaces sized for the old one (they are rebuilt on use). The opening must already be
+    /// at the target's size; the loads are compared at `shape` (m per node) made symmetric.
     pub(super) fn choose_reduction(&mut self, target: &Inputs, shape: &[Vector3<f64>]) {
-        let keep = self.keeps_mirror(target, shape)
-            && (self.energy.is_folded() || self.room_for_the_fold());
-        if keep == self.energy.is_folded() {
+        let found = match self.mirrors.take() {
+            Some(found) => found,
+            None => usable_mirrors(
+                self.settings.symmetry,
+                self.geometry.net(),
+                self.energy.bending(),
+            ),
+        };
+        let kept: Vec<bool> = found
+            .iter()
+            .map(|m| self.keeps_mirror(m, target, shape))
+            .collect();
+        let same = found
+            .iter()
+            .zip(&kept)
+            .all(|(m, &k)| self.energy.is_folded_in(m.axis()) == k);
+        let mirrors = self.mirrors.insert(found);
+        if same {
             return;
         }
-        self.energy
-            .set_mirror(if keep { self.mirror.as_ref() } else { None });
+        let mut mirrors: Vec<Mirror> = mirrors
+            .iter()
+            .zip(&kept)
+            .filter(|(_, &k)| k)
+            .map(|(m, _)| m.clone())
+            .collect();
+        // A reduction without room beside the rest of the scene is skipped.
+        if !mirrors.is_empty() && !self.room_for_the_fold() {
+            mirrors.clear();
+        }
+        if mirrors.is_empty() && !self.energy.is_folded() {
+            return;
+        }
+        self.energy.set_mirrors(&mirrors);
         self.newton = None;
         self.cg = None;
         self.follower = None;
         self.warm = None;
         self.warm_odd = None;
+        self.warm_odd_y = None;
     }
 
     /// Whether `shape` (m per node) is an equilibrium of `target` to the step's tolerance, by
@@ -75,12 +111,10 @@ impl Scene {
         others.saturating_add(self.energy.fold_bytes() as u64) <= limit
     }
 
-    /// Whether the net, the opening and the loads at `target` are mirror symmetric.
-    fn keeps_mirror(&mut self, target: &Inputs, shape: &[Vector3<f64>]) -> bool {
-        let Some(mirror) = self.mirror.as_ref() else {
-            return false;
-        };
-        if target.flow.z != 0.0 {
+    /// Whether the net, the opening and the loads at `target` are symmetric under `mirror`.
+    fn keeps_mirror(&mut self, mirror: &Mirror, target: &Inputs, shape: &[Vector3<f64>]) -> bool {
+        let reflect = |v: &Vector3<f64>| mirror.reflect(v);
+        if target.flow[mirror.axis()] != 0.0 {
             return false;
         }
         let net = self.geometry.net();

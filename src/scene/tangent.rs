@@ -68,9 +68,11 @@ impl Scene {
     }
 
     /// The tangent at the equilibrium `x` of `inputs`, on the unknowns as the energy has them.
-    /// On the symmetric half a change with a flow across the plane is split: its symmetric
-    /// part solved on the kept half, its flow.z on the reversed half (the Jacobian keeps both
-    /// apart at a symmetric equilibrium), each with its own factorisation of this equilibrium.
+    /// On a folded energy a change with a flow across a mirror's plane is split
+    /// ([`Scene::parity_parts`]): its symmetric part solved on the kept unknowns, its flow
+    /// across each plane on the displacements that mirror reverses (the Jacobian keeps the
+    /// parts apart at a symmetric equilibrium), each with its own factorisation of this
+    /// equilibrium.
     fn tangent_at(
         &mut self,
         x: &[Vector3<f64>],
@@ -78,24 +80,54 @@ impl Scene {
         change: &Inputs,
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
-        if !(self.energy.is_folded() && change.flow.z != 0.0) {
-            return self.tangent_of_half(x, inputs, change, rtol);
-        }
-        let (kept, across) = mirror_parts(change);
-        let mut dx = if kept == Inputs::no_change() {
-            vec![Vector3::zeros(); x.len()]
-        } else {
-            self.tangent_of_half(x, inputs, &kept, rtol)?
-        };
-        std::mem::swap(&mut self.warm, &mut self.warm_odd);
-        self.energy.set_parity(Parity::Odd);
-        let reversed = self.tangent_of_half(x, inputs, &across, rtol);
-        self.energy.set_parity(Parity::Even);
-        std::mem::swap(&mut self.warm, &mut self.warm_odd);
-        for (d, r) in dx.iter_mut().zip(&reversed?) {
-            *d += r;
+        let parts = self.parity_parts(change);
+        let mut dx = vec![Vector3::zeros(); x.len()];
+        for (parity, part) in parts {
+            let d = self.on_part(parity, |s| s.tangent_of_half(x, inputs, &part, rtol))?;
+            for (a, b) in dx.iter_mut().zip(&d) {
+                *a += b;
+            }
         }
         Ok(dx)
+    }
+
+    /// The parts of `change` the unknowns as they are solve apart, each with its parity: the
+    /// whole change unfolded; folded, what every mirror of the fold keeps (all but the flow
+    /// across their planes; left out if it is no change and another part is not) and the flow
+    /// across each mirror's plane, where it is not zero.
+    fn parity_parts(&self, change: &Inputs) -> Vec<(Parity, Inputs)> {
+        let mut kept = *change;
+        let mut parts = Vec::with_capacity(3);
+        for parity in [Parity::Odd, Parity::OddInY] {
+            let axis = parity.reversed_axis().expect("an odd parity");
+            if self.energy.is_folded_in(axis) && change.flow[axis] != 0.0 {
+                kept.flow[axis] = 0.0;
+                let mut across = Inputs::no_change();
+                across.flow[axis] = change.flow[axis];
+                parts.push((parity, across));
+            }
+        }
+        if kept != Inputs::no_change() || parts.is_empty() {
+            parts.insert(0, (Parity::Even, kept));
+        }
+        parts
+    }
+
+    /// Runs `solve` with the unknowns of `parity` and their own warm-step workspace in
+    /// `self.warm` (the reversed parts' are kept apart: `warm_odd`, `warm_odd_y`), then puts
+    /// the even part back.
+    fn on_part<R>(&mut self, parity: Parity, solve: impl FnOnce(&mut Self) -> R) -> R {
+        let swap = |s: &mut Self| match parity {
+            Parity::Even => {}
+            Parity::Odd => std::mem::swap(&mut s.warm, &mut s.warm_odd),
+            Parity::OddInY => std::mem::swap(&mut s.warm, &mut s.warm_odd_y),
+        };
+        swap(self);
+        self.energy.set_parity(parity);
+        let result = solve(self);
+        self.energy.set_parity(Parity::Even);
+        swap(self);
+        result
     }
 
     /// The tangent for `change` on the unknowns as the energy has them (the whole net, or one
@@ -151,9 +183,9 @@ impl Scene {
     }
 
     /// The tangents for several `changes` at once, at the current equilibrium's reduction
-    /// (a symmetric half when the energy is folded: each change's flow.z is then solved on
-    /// the reversed half and added, as in [`Scene::tangent_at`]), to relative accuracy
-    /// `rtol`. One lockstep Krylov solve per half for all changes (`solver::BlockGmres`).
+    /// (folded: each change's flow across a mirror's plane solved on the displacements that
+    /// mirror reverses and added, as in [`Scene::tangent_at`]), to relative accuracy `rtol`.
+    /// One lockstep Krylov solve per part for all changes (`solver::BlockGmres`).
     pub(super) fn tangents_at(
         &mut self,
         x: &[Vector3<f64>],
@@ -161,20 +193,26 @@ impl Scene {
         changes: &[Inputs],
         rtol: f64,
     ) -> Result<Vec<Vec<Vector3<f64>>>, SceneError> {
-        if !self.energy.is_folded() {
-            return self.tangents_of_half(x, inputs, changes, rtol);
-        }
-        let (kept, across): (Vec<Inputs>, Vec<Inputs>) = changes.iter().map(mirror_parts).unzip();
-        let mut dx = self.tangents_of_half(x, inputs, &kept, rtol)?;
-        if across.iter().any(|c| *c != Inputs::no_change()) {
-            std::mem::swap(&mut self.warm, &mut self.warm_odd);
-            self.energy.set_parity(Parity::Odd);
-            let reversed = self.tangents_of_half(x, inputs, &across, rtol);
-            self.energy.set_parity(Parity::Even);
-            std::mem::swap(&mut self.warm, &mut self.warm_odd);
-            for (d, r) in dx.iter_mut().zip(reversed?) {
-                for (di, ri) in d.iter_mut().zip(&r) {
-                    *di += ri;
+        let split: Vec<Vec<(Parity, Inputs)>> =
+            changes.iter().map(|c| self.parity_parts(c)).collect();
+        let mut dx = vec![vec![Vector3::zeros(); x.len()]; changes.len()];
+        for parity in [Parity::Even, Parity::Odd, Parity::OddInY] {
+            let part: Vec<Inputs> = split
+                .iter()
+                .map(|parts| {
+                    parts
+                        .iter()
+                        .find(|(p, _)| *p == parity)
+                        .map_or(Inputs::no_change(), |(_, c)| *c)
+                })
+                .collect();
+            if part.iter().all(|c| *c == Inputs::no_change()) {
+                continue;
+            }
+            let d = self.on_part(parity, |s| s.tangents_of_half(x, inputs, &part, rtol))?;
+            for (a, b) in dx.iter_mut().zip(d) {
+                for (ai, bi) in a.iter_mut().zip(&b) {
+                    *ai += bi;
                 }
             }
         }
@@ -320,20 +358,6 @@ impl Scene {
         }
         lift
     }
-}
-
-/// A change split into its part that keeps the mirror in z = 0 (all but the flow across the
-/// plane) and the flow across it.
-fn mirror_parts(change: &Inputs) -> (Inputs, Inputs) {
-    let kept = Inputs {
-        flow: Vector3::new(change.flow.x, change.flow.y, 0.0),
-        ..*change
-    };
-    let across = Inputs {
-        flow: Vector3::new(0.0, 0.0, change.flow.z),
-        ..Inputs::no_change()
-    };
-    (kept, across)
 }
 
 fn unconverged(products: usize) -> SceneError {

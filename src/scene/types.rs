@@ -115,8 +115,11 @@ pub struct SolveReport {
     /// Krylov products of the predictor–corrector (each one triangular-solve pair with the kept
     /// factorisation and one Jacobian product).
     pub krylov_products: usize,
-    /// Whether the last solve was of the mirror-symmetric half of the net (`solver.symmetry`).
+    /// Whether the last solve was of the mirror-symmetric part of the net (`solver.symmetry`).
     pub mirrored: bool,
+    /// How many mirror planes the last solve used: 0 (the whole net), 1 (the half symmetric in
+    /// z = 0 or y = 0) or 2 (the quarter symmetric in both).
+    pub mirror_planes: usize,
 }
 
 impl SolveReport {
@@ -140,6 +143,7 @@ impl SolveReport {
             load_updates: 0,
             krylov_products: 0,
             mirrored: false,
+            mirror_planes: 0,
         }
     }
 }

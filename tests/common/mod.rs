@@ -7,6 +7,8 @@
 
 #![allow(dead_code)]
 
+pub mod symmetric;
+
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy, TwineLaw};
 use codend::net::{Codend, CodendSpec, Net, Opening};
 use codend::scene::{NetSource, SceneConfig};

@@ -1,17 +1,21 @@
 //! The energy on the mirror-symmetric displacements only: a scene that keeps the net's mirror
 //! symmetry in z = 0 (`net::Mirror`) solves for one node of each mirror pair and for the
 //! in-plane motion of the nodes on the plane — half the unknowns, a factorisation several times
-//! cheaper — while the energy, its gradient and its Hessian stay those of the whole net.
+//! cheaper — while the energy, its gradient and its Hessian stay those of the whole net. A
+//! scene that also keeps the mirror in y = 0 (the diamond net with an even number of meshes
+//! around, an opening and a flow symmetric in both planes: the axial flow on an ellipse) solves
+//! for one node of each orbit of the two mirrors: a quarter of the unknowns.
 //!
-//! With `P` the map from reduced to full displacements (`z = P y`: a pair's second node moves
-//! as the mirror image of the first, a node on the plane keeps z = 0), the reduced energy is
-//! `E(P y)`, its gradient `Pᵀ ∇E` and its Hessian `Pᵀ H P`, exactly (the chain rule, not an
-//! approximation): every minimiser and the corrector work on it unchanged. The z unknown of a
-//! node on the plane maps to nothing; it is kept (so that every node is a block of three) with
-//! a zero gradient and its own diagonal entry of `H` alone, so it stays at 0.
+//! With `P` the map from reduced to full displacements (`z = P y`: a node moves as the mirror
+//! image of its orbit's representative, a node on a plane keeps its coordinate across it at
+//! 0), the reduced energy is `E(P y)`, its gradient `Pᵀ ∇E` and its Hessian `Pᵀ H P`, exactly
+//! (the chain rule, not an approximation): every minimiser and the corrector work on it
+//! unchanged. A component held at 0 on a plane maps to nothing; it is kept (so that every node
+//! is a block of three) with a zero gradient and its own diagonal entries of `H` alone, so it
+//! stays at 0.
 //!
-//! The stopping measure is the largest nodal force of the whole net: a pair's reduced force is
-//! the sum of two mirror-image forces of equal size, so it is halved.
+//! The stopping measure is the largest nodal force of the whole net: an orbit's reduced force
+//! is the sum of its nodes' mirror-image forces of equal size, so it is divided by their number.
 
 use super::{HessianPattern, HessianSink, TotalEnergy, FIXED};
 use crate::net::Mirror;
@@ -19,15 +23,30 @@ use nalgebra::Vector3;
 use std::cell::RefCell;
 use std::cmp::Ordering;
 
-/// Which half of the displacements the unknowns are: those the mirror keeps (`Even`: the
-/// equilibrium of a symmetric scene and its motion under symmetric input changes) or those it
-/// reverses (`Odd`: the motion under a flow across the plane, d/d flow.z, at a symmetric
-/// equilibrium). At a symmetric point the Hessian and the load Jacobian map each half onto
-/// itself, so a linear solve splits exactly into one per half.
+/// Which part of the displacements the unknowns are: those every mirror of the fold keeps
+/// (`Even`: the equilibrium of a symmetric scene and its motion under symmetric input
+/// changes), those the mirror in z = 0 reverses (`Odd`: the motion under a flow across that
+/// plane, d/d flow.z, at a symmetric equilibrium) or those the mirror in y = 0 reverses
+/// (`OddInY`: d/d flow.y), each kept by the other mirror if the fold has both. At a symmetric
+/// point the Hessian and the load Jacobian map each part onto itself, so a linear solve splits
+/// exactly into one per part.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Parity {
     Even,
     Odd,
+    OddInY,
+}
+
+impl Parity {
+    /// The coordinate of the mirror that reverses the displacements of this parity (none for
+    /// `Even`).
+    pub fn reversed_axis(self) -> Option<usize> {
+        match self {
+            Parity::Even => None,
+            Parity::Odd => Some(2),
+            Parity::OddInY => Some(1),
+        }
+    }
 }
 
 /// The reduced Hessian values as the sink of a full assembly (see [`Fold::hessian`]).
@@ -49,70 +68,137 @@ impl HessianSink for FoldedValues<'_> {
 pub(super) struct Fold {
     /// Reduced unknown of each full unknown.
     target: Vec<usize>,
-    /// Sign of each full unknown in terms of its reduced one, per parity: 1, −1 (even: a
-    /// pair's second z; odd: its second x and y), or 0 (held at 0 on the plane: even, a plane
-    /// node's z; odd, its x and y).
-    signs: [Vec<f64>; 2],
+    /// Sign of each full unknown in terms of its reduced one, per parity the fold has (see
+    /// `parities`): 1, −1 (a mirror image's reversed component), or 0 (held at 0 on a plane).
+    signs: Vec<Vec<f64>>,
+    /// The parities the fold has (`Even`, and the odd part of each of its mirrors), in the
+    /// order of `signs` and `factors`.
+    parities: Vec<Parity>,
     /// The active parity's index in `signs` and `factors`.
     parity: usize,
-    /// Nodes each reduced block stands for (2 for a pair, 1 on the plane).
+    /// Nodes each reduced block stands for (4, 2 or 1: the size of its orbit).
     multiplicity: Vec<f64>,
     /// Lower-triangle pattern of the reduced Hessian (same layout as the full one).
     pub pattern: HessianPattern,
     /// Where each stored full Hessian entry goes in the reduced values, and with what factor
     /// per parity (0: nowhere).
     places: Vec<usize>,
-    factors: [Vec<f64>; 2],
+    factors: Vec<Vec<f64>>,
     /// Scratch: full displacements and gradient.
     full_z: RefCell<Vec<f64>>,
     full_g: RefCell<Vec<f64>>,
-    /// The node map, for symmetrising references.
-    pub mirror: Mirror,
-    /// The twines an evaluation runs over, with their weights: one of each mirror pair of
-    /// twines, counted twice, and once each twine the mirror maps onto itself (at a symmetric
-    /// point a pair's two twines add the same to every folded quantity).
+    /// The node maps (one or two commuting mirrors), for symmetrising references.
+    pub mirrors: Vec<Mirror>,
+    /// The twines an evaluation runs over, with their weights: one of each orbit of twines
+    /// under the mirrors, counted as many times as the orbit has twines (at a symmetric point
+    /// an orbit's twines add the same to every folded quantity).
     pub twines: Vec<(usize, f64)>,
+}
+
+/// The group the mirrors generate, its elements numbered by the set of mirrors composed (bit
+/// `m` of an element: mirror `m` applied).
+struct Group<'a> {
+    mirrors: &'a [Mirror],
+}
+
+impl Group<'_> {
+    fn elements(&self) -> usize {
+        1 << self.mirrors.len()
+    }
+
+    /// The image of node `i` under element `g`.
+    fn image(&self, g: usize, mut i: usize) -> usize {
+        for (m, mirror) in self.mirrors.iter().enumerate() {
+            if g & (1 << m) != 0 {
+                i = mirror.image(i);
+            }
+        }
+        i
+    }
+
+    /// The sign element `g` gives coordinate `c` of a displacement of `parity`: −1 where it
+    /// reverses the coordinate (a mirror across it) or the parity (the mirror the parity is
+    /// odd under), but not both.
+    fn sign(&self, g: usize, c: usize, parity: Parity) -> f64 {
+        let mut sign = 1.0;
+        for (m, mirror) in self.mirrors.iter().enumerate() {
+            if g & (1 << m) != 0 {
+                if mirror.axis() == c {
+                    sign = -sign;
+                }
+                if parity.reversed_axis() == Some(mirror.axis()) {
+                    sign = -sign;
+                }
+            }
+        }
+        sign
+    }
 }
 
 impl Fold {
     /// The fold of the unknowns `node_unknown` / `free_nodes` (3 per free node) with the full
-    /// Hessian pattern `full` under `mirror`, for the twines of node ends `ends` and rest
-    /// lengths `rest`.
+    /// Hessian pattern `full` under `mirrors` (one, or two commuting ones in different planes),
+    /// for the twines of node ends `ends` and rest lengths `rest`.
     pub fn new(
-        mirror: &Mirror,
+        mirrors: &[Mirror],
         node_unknown: &[usize],
         free_nodes: &[usize],
         full: &HessianPattern,
         ends: &[(usize, usize)],
         rest: &[f64],
     ) -> Fold {
+        assert!(
+            (1..=2).contains(&mirrors.len()),
+            "a fold under one or two mirrors"
+        );
+        let group = Group { mirrors };
+        let parities: Vec<Parity> = [Parity::Even, Parity::Odd, Parity::OddInY]
+            .into_iter()
+            .filter(|p| {
+                p.reversed_axis()
+                    .is_none_or(|axis| mirrors.iter().any(|m| m.axis() == axis))
+            })
+            .collect();
         let nf = free_nodes.len();
-        // Reduced block of each full block: the pair's lower block is its representative.
+        // The full block of a node's orbit representative: the orbit's lowest.
+        let representative = |f: usize| {
+            (0..group.elements())
+                .map(|g| node_unknown[group.image(g, free_nodes[f])])
+                .min()
+                .expect("the identity is an element")
+        };
+        // Reduced block of each full block: its orbit's representative's.
         let mut block = vec![FIXED; nf];
         let mut multiplicity = Vec::with_capacity(nf / 2 + 1);
-        for (f, &node) in free_nodes.iter().enumerate() {
-            let g = node_unknown[mirror.image(node)];
-            if g >= f {
+        for f in 0..nf {
+            if representative(f) == f {
                 block[f] = multiplicity.len();
-                multiplicity.push(if g == f { 1.0 } else { 2.0 });
+                let mut orbit: Vec<usize> = (0..group.elements())
+                    .map(|g| group.image(g, free_nodes[f]))
+                    .collect();
+                orbit.sort_unstable();
+                orbit.dedup();
+                multiplicity.push(orbit.len() as f64);
             }
         }
         let mut target = vec![0; 3 * nf];
-        let mut signs = [vec![0.0; 3 * nf], vec![0.0; 3 * nf]];
+        let mut signs = vec![vec![0.0; 3 * nf]; parities.len()];
         for (f, &node) in free_nodes.iter().enumerate() {
-            let g = node_unknown[mirror.image(node)];
-            let r = block[f.min(g)];
+            let r = representative(f);
+            let from = free_nodes[r];
+            // The element taking the representative to this node, and those that keep it.
+            let to = (0..group.elements())
+                .find(|&g| group.image(g, from) == node)
+                .expect("a node is in its representative's orbit");
+            let keeping: Vec<usize> = (1..group.elements())
+                .filter(|&g| group.image(g, from) == from)
+                .collect();
             for c in 0..3 {
-                target[3 * f + c] = 3 * r + c;
-                // The mirror reverses z; an odd motion is reversed by it.
-                let reversed = c == 2;
-                for (parity, sign) in signs.iter_mut().enumerate() {
-                    let flips = reversed != (parity == 1);
-                    sign[3 * f + c] = match (g == f, g > f, flips) {
-                        (true, _, true) => 0.0,
-                        (false, false, true) => -1.0,
-                        _ => 1.0,
-                    };
+                target[3 * f + c] = 3 * block[r] + c;
+                for (sign, &parity) in signs.iter_mut().zip(&parities) {
+                    // A component some element keeping the node would reverse is 0.
+                    let held = keeping.iter().any(|&g| group.sign(g, c, parity) < 0.0);
+                    sign[3 * f + c] = if held { 0.0 } else { group.sign(to, c, parity) };
                 }
             }
         }
@@ -157,7 +243,7 @@ impl Fold {
         };
         let entries = full.row_idx.len();
         let mut places = Vec::with_capacity(entries);
-        let mut factors = [Vec::with_capacity(entries), Vec::with_capacity(entries)];
+        let mut factors = vec![Vec::with_capacity(entries); parities.len()];
         let mut push = |place: usize, i: usize, j: usize, same: bool| {
             places.push(place);
             for (factor, sign) in factors.iter_mut().zip(&signs) {
@@ -216,6 +302,7 @@ impl Fold {
         Fold {
             target,
             signs,
+            parities,
             parity: 0,
             multiplicity,
             pattern: HessianPattern {
@@ -227,14 +314,24 @@ impl Fold {
             factors,
             full_z: RefCell::new(vec![0.0; 3 * nf]),
             full_g: RefCell::new(vec![0.0; 3 * nf]),
-            mirror: mirror.clone(),
-            twines: representative_twines(mirror, ends, rest),
+            mirrors: mirrors.to_vec(),
+            twines: representative_twines(&group, ends, rest),
         }
     }
 
-    /// Makes `parity` the active half.
+    /// Makes `parity` the active part; it must be one the fold has (a mirror of the fold
+    /// reverses it).
     pub fn set_parity(&mut self, parity: Parity) {
-        self.parity = parity as usize;
+        self.parity = self
+            .parities
+            .iter()
+            .position(|&p| p == parity)
+            .expect("a parity of the fold's mirrors");
+    }
+
+    /// Whether one of the fold's mirrors reverses coordinate `axis`.
+    pub fn has_mirror(&self, axis: usize) -> bool {
+        self.mirrors.iter().any(|m| m.axis() == axis)
     }
 
     fn sign(&self) -> &[f64] {
@@ -325,14 +422,14 @@ impl Fold {
     }
 }
 
-/// One twine of each mirror pair (the lower index) with weight 2, and each twine the mirror
-/// maps onto itself (on the plane, or across it) with weight 1, in increasing order, for the
-/// twines of node ends `ends` and rest lengths `rest`. Twines with the same two ends (the
-/// last row's two twines into the cod-end node) are told apart by rank: the i-th twine (by
-/// index) of the ends (a, b) and rest length l maps to the i-th of (σa, σb) and l. A twine
-/// whose image is no twine cannot occur (`Mirror::of` checks the net maps onto itself).
+/// One twine of each orbit under the mirrors' group (the lowest index) with the orbit's size
+/// as its weight (4, 2, or 1 for a twine every mirror maps onto itself), in increasing order,
+/// for the twines of node ends `ends` and rest lengths `rest`. Twines with the same two ends
+/// (the last row's two twines into the cod-end node) are told apart by rank: the i-th twine
+/// (by index) of the ends (a, b) and rest length l maps to the i-th of (σa, σb) and l. A
+/// twine whose image is no twine cannot occur (`Mirror::of` checks the net maps onto itself).
 fn representative_twines(
-    mirror: &Mirror,
+    group: &Group<'_>,
     ends: &[(usize, usize)],
     rest: &[f64],
 ) -> Vec<(usize, f64)> {
@@ -346,6 +443,7 @@ fn representative_twines(
         .collect();
     sorted.sort_unstable();
     let first_of = |group: (usize, usize, u64)| sorted.partition_point(|(g, _)| *g < group);
+    let mut orbit = Vec::with_capacity(group.elements());
     ends.iter()
         .zip(rest)
         .enumerate()
@@ -355,14 +453,16 @@ fn representative_twines(
                 .binary_search(&(own, k))
                 .expect("every twine is in the list")
                 - first_of(own);
-            let image = key(mirror.image(a), mirror.image(b), l);
-            let (at, other) = sorted[first_of(image) + rank];
-            assert_eq!(at, image, "the mirror maps every twine onto a twine");
-            match other.cmp(&k) {
-                Ordering::Greater => Some((k, 2.0)),
-                Ordering::Equal => Some((k, 1.0)),
-                Ordering::Less => None,
+            orbit.clear();
+            for g in 0..group.elements() {
+                let image = key(group.image(g, a), group.image(g, b), l);
+                let (at, other) = sorted[first_of(image) + rank];
+                assert_eq!(at, image, "the mirrors map every twine onto a twine");
+                orbit.push(other);
             }
+            orbit.sort_unstable();
+            orbit.dedup();
+            (orbit[0] == k).then_some((k, orbit.len() as f64))
         })
         .collect()
 }
@@ -373,9 +473,16 @@ impl TotalEnergy {
     /// scene keeps it; the reference is then symmetrised when set) or lifts the restriction
     /// (`None`). `mirror` must be a symmetry of this energy's net (`Mirror::of`).
     pub fn set_mirror(&mut self, mirror: Option<&Mirror>) {
-        self.fold = mirror.map(|m| {
+        self.set_mirrors(mirror.map_or(&[], std::slice::from_ref));
+    }
+
+    /// As [`TotalEnergy::set_mirror`] for the displacements that keep every one of `mirrors`
+    /// (none: no restriction; two: commuting mirrors in the planes y = 0 and z = 0, a quarter
+    /// of the unknowns).
+    pub fn set_mirrors(&mut self, mirrors: &[Mirror]) {
+        self.fold = (!mirrors.is_empty()).then(|| {
             Box::new(Fold::new(
-                m,
+                mirrors,
                 &self.node_unknown,
                 &self.free_nodes,
                 &self.pattern,
@@ -394,26 +501,37 @@ impl TotalEnergy {
         self.fold.is_some()
     }
 
-    /// Makes the unknowns of a folded energy the half of the displacements of `parity`
-    /// (`Even` after [`TotalEnergy::set_mirror`]); the pattern is the same for both. No effect
-    /// unfolded.
+    /// How many mirrors the unknowns keep: 0 (unfolded), 1 or 2.
+    pub fn mirror_planes(&self) -> usize {
+        self.fold.as_ref().map_or(0, |f| f.mirrors.len())
+    }
+
+    /// Whether the unknowns keep the mirror that reverses coordinate `axis` (1: y, 2: z).
+    pub fn is_folded_in(&self, axis: usize) -> bool {
+        self.fold.as_ref().is_some_and(|f| f.has_mirror(axis))
+    }
+
+    /// Makes the unknowns of a folded energy the part of the displacements of `parity`
+    /// (`Even` after [`TotalEnergy::set_mirrors`]; an odd one only of a mirror the fold has);
+    /// the pattern is the same for all. No effect unfolded.
     pub fn set_parity(&mut self, parity: Parity) {
         if let Some(f) = self.fold.as_mut() {
             f.set_parity(parity);
         }
     }
 
-    /// Bytes the reduction of [`TotalEnergy::set_mirror`] takes, known before it is built:
-    /// per full unknown its reduced index, two signs, full displacement, gradient and at most
-    /// one reduced column start and node image (7 words); per stored Hessian entry its place,
-    /// two factors and at most one reduced row index (4 words); per twine at most its index
-    /// and weight, and its sorted ends with its index while they are built (5 words).
+    /// Bytes the reduction of [`TotalEnergy::set_mirrors`] takes at most (two mirrors), known
+    /// before it is built: per full unknown its reduced index, three signs, full displacement,
+    /// gradient and at most one reduced column start and the node images of two mirrors (9
+    /// words); per stored Hessian entry its place, three factors and at most one reduced row
+    /// index (5 words); per twine at most its index and weight, and its sorted ends with its
+    /// index while they are built (6 words).
     pub fn fold_bytes(&self) -> usize {
         let word = std::mem::size_of::<f64>();
         let (unknowns, entries) = (3 * self.free_nodes.len(), self.pattern.row_idx.len());
-        word.saturating_mul(7)
+        word.saturating_mul(9)
             .saturating_mul(unknowns)
-            .saturating_add(word.saturating_mul(4).saturating_mul(entries))
+            .saturating_add(word.saturating_mul(5).saturating_mul(entries))
             .saturating_add(word.saturating_mul(6).saturating_mul(self.ends.len()))
     }
 
