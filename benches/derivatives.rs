@@ -176,8 +176,10 @@ fn main() {
          its group of inputs at once (one lockstep Krylov solve; flow.z on the mirror's \
          reversed half with its own factor, at its first call) \
          and keeps the columns; each further call of a solved group is a product with them \
-         (~0.2 µs: flow.y after flow.x, opening.b after opening.a). The groups: flow (x, y), \
-         opening (a, b), catch, and flow.z. \
+         (~0.2 µs: opening.b after opening.a). The groups: the flow components every mirror \
+         of the reduction keeps (flow.x; flow.y too on a half), the opening (a, b), the catch, \
+         and the flow across each mirror's plane alone on the displacements that mirror \
+         reverses (flow.z; flow.y too on the quarter an axial flow keeps). \
          `opening.a, opening.b only`: the two calls of the door-spread loop after a step. \
          Issue 11's target: all five in ≤ 10 ms on the paper net. The towing loop: {LOOP_STEPS} \
          steps from the same cold equilibrium, each turning the flow 0.2° in the horizontal \

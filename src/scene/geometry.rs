@@ -170,6 +170,12 @@ impl NetGeometry {
     /// nodes) and of the lift directions (per node), when the opening size changes by
     /// `(da, db)` m.
     pub fn opening_motion(&self, da: f64, db: f64) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        if da == 0.0 && db == 0.0 {
+            // Both are linear in (da, db): exactly zero, without the trigonometry per node
+            // (a derivative along the flow would spend a tenth of its time here).
+            let zero = vec![Vector3::zeros(); self.net().nodes.len()];
+            return (zero.clone(), zero);
+        }
         match self {
             NetGeometry::Codend { codend, .. } => {
                 let n = codend.net.nodes.len();
