@@ -6,12 +6,39 @@
 //! 20×10 T90 at 0.4 × 0.3 m 256 → 15 Newton iterations, 0.69 → 0.06 s (Morison drag 496 → 26);
 //! 50×13 T90 (knot side 0.02 m) at 0.69 × 0.41 m 329 → 35, 3.6 → 0.51 s (Morison 395 → 99,
 //! 7.2 → 2.6 s); 50×52 square at 0.29 × 0.17 m 90 → 30, 1.26 → 0.68 s; 20×10 square at
-//! 0.3 × 0.25 m 115 → 20. A route that fails hands over to the direct solve from the guess,
-//! within the same time budget.
+//! 0.3 × 0.25 m 115 → 20. Where the flow is more than one turn step (15°) and at most 100° off
+//! the axis, first the equilibrium at the axial flow of the same speed, then warm steps turning
+//! the flow (README, *Cold starts at a yawed flow*). A route that fails hands over to the
+//! direct solve from the guess, within the same time budget.
 
 use super::{ColdStart, Inputs, Scene, SceneError, SolveReport};
 use crate::solver::Progress;
+use nalgebra::Vector3;
 use std::time::Instant;
+
+/// Largest turn of the flow per warm step of the route through the axial flow, rad: measured
+/// on the 20×10 net of 0.25 m meshes, 0 → 90° yaw under Morison drag fails in one step (and in
+/// steps of 30°) but takes 1,153–1,298 iterations in steps of 10°–20° (0.7–0.8 s); under the
+/// paper's loads every step size converges.
+const TURN_STEP: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
+/// Largest angle between the flow and the axis for which a cold start goes through the axial
+/// flow, rad: beyond it (the flow blowing the net back through its opening) the direct solve
+/// from the guess is the one measured to converge (reversed flow).
+const TURNED_UP_TO: f64 = 100.0 * std::f64::consts::PI / 180.0;
+
+/// The angle between the flow of `inputs` and the axis (+x) when it is more than one
+/// [`TURN_STEP`] and at most [`TURNED_UP_TO`], rad. Up to one turn step the direct solve is as
+/// fast or faster (paper net, Morison drag: 5° 0.65 s direct against 0.76 s routed, 10° 1.41
+/// against 1.49 s; the paper's loads the same 19 and 23 iterations either way).
+fn turned_flow(inputs: &Inputs) -> Option<f64> {
+    let speed = inputs.flow.norm();
+    if !(speed > 0.0) {
+        return None;
+    }
+    let angle = (inputs.flow.x / speed).clamp(-1.0, 1.0).acos();
+    (angle > TURN_STEP && angle <= TURNED_UP_TO).then_some(angle)
+}
 
 impl Scene {
     /// The first equilibrium of the scene's inputs from the guess in `self.state` (the scene
@@ -22,13 +49,16 @@ impl Scene {
         start: Instant,
     ) -> Result<SolveReport, SceneError> {
         let inputs = self.state.inputs;
-        let route = match self.settings.cold_start {
-            ColdStart::Auto => self.geometry.round_start_radius(),
-            ColdStart::Direct => None,
-        };
-        if let Some(radius) = route {
+        let auto = self.settings.cold_start == ColdStart::Auto;
+        let circle = self.geometry.round_start_radius().filter(|_| auto);
+        let turned = turned_flow(&inputs).filter(|_| auto && circle.is_none());
+        if circle.is_some() || turned.is_some() {
             let guess = self.state.clone();
-            let error = match self.through_the_circle(inputs, radius, progress, start) {
+            let routed = match (circle, turned) {
+                (Some(radius), _) => self.through_the_circle(inputs, radius, progress, start),
+                _ => self.through_the_axial_flow(inputs, progress, start),
+            };
+            let error = match routed {
                 Ok(report) => return Ok(report),
                 Err(e) => e,
             };
@@ -40,6 +70,45 @@ impl Scene {
             }
         }
         self.equilibrate(inputs, 0.0, progress, start)
+    }
+
+    /// The equilibrium at the axial flow of the same speed from its own guess (the
+    /// axisymmetric one, exact on a circle), then warm steps turning the flow to `inputs`'s
+    /// direction by at most [`TURN_STEP`] each; the report counts every solve.
+    fn through_the_axial_flow(
+        &mut self,
+        inputs: Inputs,
+        progress: &mut dyn FnMut(Progress),
+        start: Instant,
+    ) -> Result<SolveReport, SceneError> {
+        let speed = inputs.flow.norm();
+        let direction = inputs.flow / speed;
+        let angle = direction.x.clamp(-1.0, 1.0).acos();
+        // The unit vector across the axis in the plane of the axis and the flow.
+        let across = (direction - Vector3::x() * direction.x).normalize();
+        let axial = Inputs {
+            flow: Vector3::new(speed, 0.0, 0.0),
+            ..inputs
+        };
+        self.guess_at(&axial, start)?;
+        let mut total = self.equilibrate(axial, 0.0, progress, start)?;
+        let turns = (angle / TURN_STEP).ceil() as usize;
+        for k in 1..=turns {
+            let t = if k == turns {
+                angle
+            } else {
+                angle * k as f64 / turns as f64
+            };
+            let flow = if k == turns {
+                inputs.flow
+            } else {
+                speed * (Vector3::x() * t.cos() + across * t.sin())
+            };
+            let report = self.equilibrate(Inputs { flow, ..inputs }, 0.0, progress, start)?;
+            total = followed_by(&total, report, start);
+        }
+        self.last_report = total;
+        Ok(total)
     }
 
     /// Puts the opening at the size of `inputs` and the initial guess there (not an
@@ -83,18 +152,22 @@ impl Scene {
         self.tangent_for_any_change = true;
         let second = self.equilibrate(inputs, 0.0, progress, start);
         self.tangent_for_any_change = false;
-        let second = second?;
-        let total = SolveReport {
-            iterations: first.iterations + second.iterations,
-            substeps: first.substeps + second.substeps,
-            factorisations: first.factorisations + second.factorisations,
-            gradients: first.gradients + second.gradients,
-            load_updates: first.load_updates + second.load_updates,
-            krylov_products: first.krylov_products + second.krylov_products,
-            seconds: start.elapsed().as_secs_f64(),
-            ..second
-        };
+        let total = followed_by(&first, second?, start);
         self.last_report = total;
         Ok(total)
+    }
+}
+
+/// The report of two solves in a row: `second`'s, with the counts of both, timed from `start`.
+fn followed_by(first: &SolveReport, second: SolveReport, start: Instant) -> SolveReport {
+    SolveReport {
+        iterations: first.iterations + second.iterations,
+        substeps: first.substeps + second.substeps,
+        factorisations: first.factorisations + second.factorisations,
+        gradients: first.gradients + second.gradients,
+        load_updates: first.load_updates + second.load_updates,
+        krylov_products: first.krylov_products + second.krylov_products,
+        seconds: start.elapsed().as_secs_f64(),
+        ..second
     }
 }
