@@ -9,7 +9,6 @@ use codend::model::LoadModel;
 use codend::net::{CodendSpec, Opening};
 use codend::scene::{ColdStart, NetSource, Scene, SceneConfig, SolverSettings};
 use common::largest_gap;
-use nalgebra::Vector3;
 
 /// Tolerance of both solves, N.
 const TIGHT: f64 = 1e-9;
