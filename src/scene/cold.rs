@@ -104,8 +104,13 @@ impl Scene {
             } else {
                 speed * (Vector3::x() * t.cos() + across * t.sin())
             };
-            let report = self.equilibrate(Inputs { flow, ..inputs }, 0.0, progress, start)?;
-            total = followed_by(&total, report, start);
+            // From the tangent prediction, corrected by Newton on the residual, as from the
+            // circle: under dead loads the minimisation path from the rescaled equilibrium took
+            // 7× the time (paper net at 30°: 2,090 iterations, 14 s, against 115, 2.1 s).
+            self.tangent_for_any_change = true;
+            let report = self.equilibrate(Inputs { flow, ..inputs }, 0.0, progress, start);
+            self.tangent_for_any_change = false;
+            total = followed_by(&total, report?, start);
         }
         self.last_report = total;
         Ok(total)
