@@ -11,7 +11,8 @@ use codend::model::{LoadModel, Parity, TotalEnergy};
 use codend::net::{reflect_in, Codend, Mirror};
 use codend::scene::Inputs;
 use common::symmetric::{
-    assert_folded_is_whole, reduced_and_whole, ELLIPSE, EXACT, H, SAME_EQUILIBRIUM, TIGHT,
+    assert_folded_is_whole, reduced_and_whole, step_both, ELLIPSE, EXACT, H, SAME_EQUILIBRIUM,
+    TIGHT,
 };
 use common::{dense_hessian, fd_gradient, fd_hessian, gradient, largest_gap};
 use nalgebra::Vector3;
@@ -160,14 +161,12 @@ fn an_axial_scene_solves_the_quarter_net_to_the_whole_nets_equilibrium() {
                 opening_a: quarter.inputs().opening_a + da,
                 ..quarter.inputs()
             };
-            quarter.update(inputs).unwrap();
-            whole.update(inputs).unwrap();
+            let gap = step_both(&mut quarter, &mut whole, inputs);
             assert_eq!(
                 quarter.last_report().mirror_planes,
                 planes,
                 "{loads:?} step {k} at {flow:?}"
             );
-            let gap = largest_gap(quarter.positions(), whole.positions());
             assert!(
                 gap <= SAME_EQUILIBRIUM,
                 "{loads:?} step {k}: {gap:e} m apart"
@@ -195,15 +194,13 @@ fn a_random_flow_keeps_exactly_the_mirrors_it_does_not_cross() {
             flow,
             ..scene.inputs()
         };
-        scene.update(inputs).unwrap();
-        whole.update(inputs).unwrap();
+        let gap = step_both(&mut scene, &mut whole, inputs);
         let kept = usize::from(flow.y == 0.0) + usize::from(flow.z == 0.0);
         assert_eq!(
             scene.last_report().mirror_planes,
             kept,
             "step {k} at {flow:?}"
         );
-        let gap = largest_gap(scene.positions(), whole.positions());
         assert!(
             gap <= SAME_EQUILIBRIUM,
             "step {k} at {flow:?}: {gap:e} m apart"

@@ -56,7 +56,8 @@ impl Scene {
             let guess = self.state.clone();
             let routed = match (circle, turned) {
                 (Some(radius), _) => self.through_the_circle(inputs, radius, progress, start),
-                _ => self.through_the_axial_flow(inputs, progress, start),
+                (None, Some(angle)) => self.through_the_axial_flow(inputs, angle, progress, start),
+                (None, None) => unreachable!("one of the two routes was chosen"),
             };
             let error = match routed {
                 Ok(report) => return Ok(report),
@@ -73,18 +74,19 @@ impl Scene {
     }
 
     /// The equilibrium at the axial flow of the same speed from its own guess (the
-    /// axisymmetric one, exact on a circle), then warm steps turning the flow to `inputs`'s
-    /// direction by at most [`TURN_STEP`] each; the report counts every solve.
+    /// axisymmetric one, exact on a circle), then warm steps turning the flow through `angle`
+    /// (rad, its angle with the axis) to `inputs`'s direction by at most [`TURN_STEP`] each;
+    /// the report counts every solve.
     fn through_the_axial_flow(
         &mut self,
         inputs: Inputs,
+        angle: f64,
         progress: &mut dyn FnMut(Progress),
         start: Instant,
     ) -> Result<SolveReport, SceneError> {
         let speed = inputs.flow.norm();
-        let direction = inputs.flow / speed;
-        let angle = direction.x.clamp(-1.0, 1.0).acos();
         // The unit vector across the axis in the plane of the axis and the flow.
+        let direction = inputs.flow / speed;
         let across = (direction - Vector3::x() * direction.x).normalize();
         let axial = Inputs {
             flow: Vector3::new(speed, 0.0, 0.0),
@@ -94,14 +96,10 @@ impl Scene {
         let mut total = self.equilibrate(axial, 0.0, progress, start)?;
         let turns = (angle / TURN_STEP).ceil() as usize;
         for k in 1..=turns {
-            let t = if k == turns {
-                angle
-            } else {
-                angle * k as f64 / turns as f64
-            };
             let flow = if k == turns {
                 inputs.flow
             } else {
+                let t = angle * k as f64 / turns as f64;
                 speed * (Vector3::x() * t.cos() + across * t.sin())
             };
             // From the tangent prediction, corrected by Newton on the residual, as from the

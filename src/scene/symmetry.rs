@@ -67,24 +67,24 @@ impl Scene {
             .iter()
             .zip(&kept)
             .all(|(m, &k)| self.energy.is_folded_in(m.axis()) == k);
-        let mirrors = self.mirrors.insert(found);
+        let found = self.mirrors.insert(found);
         if same {
             return;
         }
-        let mut mirrors: Vec<Mirror> = mirrors
+        let mut chosen: Vec<Mirror> = found
             .iter()
             .zip(&kept)
             .filter(|(_, &k)| k)
             .map(|(m, _)| m.clone())
             .collect();
         // A reduction without room beside the rest of the scene is skipped.
-        if !mirrors.is_empty() && !self.room_for_the_fold() {
-            mirrors.clear();
+        if !chosen.is_empty() && !self.room_for_the_fold() {
+            chosen.clear();
         }
-        if mirrors.is_empty() && !self.energy.is_folded() {
+        if chosen.is_empty() && !self.energy.is_folded() {
             return;
         }
-        self.energy.set_mirrors(&mirrors);
+        self.energy.set_mirrors(&chosen);
         self.newton = None;
         self.cg = None;
         self.follower = None;

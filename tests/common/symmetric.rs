@@ -60,6 +60,13 @@ pub fn reduced_and_whole(loads: LoadModel, blocked: f64, flow: Vector3<f64>) -> 
     (solve(Symmetry::Auto), solve(Symmetry::Off))
 }
 
+/// Steps both scenes to `inputs`; the largest distance between their equilibria, m.
+pub fn step_both(reduced: &mut Scene, whole: &mut Scene, inputs: codend::scene::Inputs) -> f64 {
+    reduced.update(inputs).unwrap();
+    whole.update(inputs).unwrap();
+    super::largest_gap(reduced.positions(), whole.positions())
+}
+
 /// Checks the energy of a cod-end of `around` × `along` meshes on `ELLIPSE`, folded on the
 /// mirrors `of(net)` found, against the whole net's at the same (symmetric) positions: equal
 /// value, the folded gradient the fold of the whole net's, and the same largest nodal force.

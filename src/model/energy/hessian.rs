@@ -1,0 +1,139 @@
+//! The energy's Hessian: its sparsity pattern, the twines' 3×3 stiffness blocks (slack twines
+//! regularised, see [`SlackStiffness`]) and their assembly into the full values or — folded —
+//! straight into the reduced ones (`fold.rs`).
+
+use super::{SlackStiffness, TotalEnergy, FIXED};
+use crate::model::law::TwineLaw;
+use nalgebra::{Matrix3, Vector3};
+
+/// Compressed-column lower-triangle sparsity pattern of the Hessian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HessianPattern {
+    /// Number of unknowns (3 × free nodes).
+    pub dim: usize,
+    /// Column starts, `dim + 1` entries.
+    pub col_ptr: Vec<usize>,
+    /// Row of each stored entry, sorted within a column, diagonal first.
+    pub row_idx: Vec<usize>,
+}
+
+impl HessianPattern {
+    /// `out += H v` for the symmetric matrix `H` whose lower triangle has `values` in this
+    /// pattern's order (each off-diagonal entry used for both of its places).
+    pub fn add_symmetric_product(&self, values: &[f64], v: &[f64], out: &mut [f64]) {
+        for j in 0..self.dim {
+            let vj = v[j];
+            let mut sum = 0.0;
+            for k in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[k];
+                out[i] += values[k] * vj;
+                if i != j {
+                    sum += values[k] * v[i];
+                }
+            }
+            out[j] += sum;
+        }
+    }
+}
+
+/// Where a Hessian assembly adds each entry of the full pattern: into the full values, or —
+/// folded — into its place in the reduced pattern times the fold's factor (`fold.rs`).
+pub(super) trait HessianSink {
+    fn add(&mut self, entry: usize, value: f64);
+}
+
+/// The full pattern's values.
+struct FullValues<'a>(&'a mut [f64]);
+
+impl HessianSink for FullValues<'_> {
+    #[inline]
+    fn add(&mut self, entry: usize, value: f64) {
+        self.0[entry] += value;
+    }
+}
+
+impl TotalEnergy {
+    /// Twine stiffness block `∂²e/∂x_b²` (3×3, N/m), with the slack regularisation.
+    #[inline]
+    pub(super) fn twine_block(&self, d: &Vector3<f64>, l0: f64) -> Matrix3<f64> {
+        twine_stiffness(&self.law, &self.slack, self.slack_scale.get(), d, l0)
+    }
+
+    /// Exact Hessian values (slack twines regularised, see [`SlackStiffness`]) in the order of
+    /// [`TotalEnergy::pattern`].
+    pub fn hessian_values(&self, z: &[f64], values: &mut [f64]) {
+        match &self.fold {
+            Some(fold) => fold.hessian(z, values, |full, sink| self.assemble_hessian(full, sink)),
+            None => self.full_hessian_values(z, values),
+        }
+    }
+
+    fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
+        values.iter_mut().for_each(|v| *v = 0.0);
+        self.assemble_hessian(z, &mut FullValues(values));
+    }
+
+    /// Adds the Hessian blocks at full displacements `z` to `sink`, entry by entry of the full
+    /// pattern: the twines' (folded: the representative twines, see
+    /// [`TotalEnergy::for_each_twine`]), then the knots' bending, if any (every corner).
+    fn assemble_hessian(&self, z: &[f64], sink: &mut impl HessianSink) {
+        let cp = &self.pattern.col_ptr;
+        self.for_each_twine(|k, weight| {
+            let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]) * weight;
+            let slot = self.slots[k];
+            for f in [slot.lo, slot.hi] {
+                if f == FIXED {
+                    continue;
+                }
+                for b in 0..3 {
+                    let base = cp[3 * f + b];
+                    for a in b..3 {
+                        sink.add(base + a - b, block[(a, b)]);
+                    }
+                }
+            }
+            if slot.lo != FIXED && slot.hi != FIXED {
+                let f = slot.lo;
+                for b in 0..3 {
+                    let base = cp[3 * f + b] + (3 - b) + 3 * slot.neighbour;
+                    for a in 0..3 {
+                        sink.add(base + a, -block[(a, b)]);
+                    }
+                }
+            }
+        });
+        if let Some(b) = &self.bending {
+            self.add_bending_hessian(b, z, sink);
+        }
+    }
+}
+
+/// Stiffness block `∂²e/∂x_b²` (3×3, N/m) of a twine of rest length `l0` (m) and vector `d`
+/// (m) under `law`, slack twines regularised by `slack` scaled by `scale` ∈ [0, 1].
+#[inline]
+pub(crate) fn twine_stiffness(
+    law: &TwineLaw,
+    slack: &SlackStiffness,
+    scale: f64,
+    d: &Vector3<f64>,
+    l0: f64,
+) -> Matrix3<f64> {
+    let length = d.norm();
+    let k1 = law.k[0] * scale;
+    if length <= 0.0 {
+        return Matrix3::identity() * (slack.axial_fraction * k1 / l0);
+    }
+    let u = d / length;
+    let uu = u * u.transpose();
+    let t = length / l0;
+    let (axial, sideways) = if t > 1.0 {
+        let (tension, stiffness) = law.tension_stiffness(t);
+        (stiffness / l0, tension / length)
+    } else {
+        (
+            slack.axial_fraction * k1 / l0,
+            slack.sideways_fraction * k1 / length,
+        )
+    };
+    uu * (axial - sideways) + Matrix3::identity() * sideways
+}
