@@ -10,8 +10,9 @@
 //! bit, restoring that state gives it back, and a following reasonable step converges
 //! (`support::attempt`). Cases marked `Converges` are ones the solver is measured to reach and
 //! that are physically benign: an error there fails the test. `Either` marks the known weak
-//! spots (yaw near 90°, k1 ≥ 1e5 N, flat four-knot openings), `Refused` what the contract
-//! says must be refused.
+//! spots (measured 2026-12-24: the flat four-knot opening cold, which needs 232 iterations on
+//! the 20×10 net against the cap of 200; the opening exactly at the net's reach, where the
+//! check compares equal numbers), `Refused` what the contract says must be refused.
 //!
 //! The budgets (`stress/budgets.rs`): the memory limit holds at any limit (refused with the
 //! memory message or solved within it, judged by a counting allocator), long and thin nets
@@ -127,11 +128,12 @@ fn flow_directions_axial_yawed_and_reversed() {
     address_space::cap_address_space();
     let base = config(small(), circle(0.8), axial(1.0));
     let axial_scene = build(&base, Converges, "20x10 axial").unwrap();
-    // One step from axial; measured: 45° converges by continuation (11 sub-steps), 90° and
-    // 135° end with a clean error, reversed converges directly.
-    let mut jumps = vec![(45.0, Either), (90.0, Either), (180.0, Converges)];
+    // One step from axial; measured: 45° converges in 3 sub-steps, 90° in 9; reversed and
+    // 135° start from the mirror image in the opening's plane (`scene/opening_mirror.rs`):
+    // reversed is then no change, 135° a step of 45°.
+    let mut jumps = vec![(45.0, Converges), (90.0, Converges), (180.0, Converges)];
     if long_mode() {
-        jumps.push((135.0, Either));
+        jumps.push((135.0, Converges));
     }
     for (deg, expect) in jumps {
         let mut scene = build(&base, Converges, "20x10 axial").unwrap();
@@ -144,8 +146,9 @@ fn flow_directions_axial_yawed_and_reversed() {
             check_direction(&scene, deg, &axial_scene, &what);
         }
     }
-    // Cold at each direction with the cap raised: yaw takes hundreds of Newton steps from the
-    // axisymmetric guess (90°: ~530 measured).
+    // Cold at each direction with the cap raised (measured at 90°: 396 iterations in 9 solves
+    // through the axial flow, each within the default cap; 180°: the mirrored axial flow,
+    // whose guess is its equilibrium).
     let colds: &[f64] = if long_mode() {
         &[45.0, 90.0, 180.0]
     } else {
@@ -156,18 +159,19 @@ fn flow_directions_axial_yawed_and_reversed() {
         c.flow = yawed(1.0, deg).into();
         c.solver.max_iterations = 1000;
         let what = format!("20x10 cold at {deg}°, cap 1000");
-        if let Some(scene) = build(&c, Either, &what) {
+        if let Some(scene) = build(&c, Converges, &what) {
             check_direction(&scene, deg, &axial_scene, &what);
         }
     }
     if long_mode() {
-        // A 4° ramp to reversed flow (the net blown back through its own opening).
+        // A 4° ramp to reversed flow (the net blown back through its own opening; measured:
+        // every step converges, 92° from the mirror image of 88° in 0 iterations).
         let mut scene = build(&base, Converges, "20x10 axial").unwrap();
         for k in 1..=45 {
             let deg = 4.0 * k as f64;
             let what = format!("20x10 ramp to {deg}°");
             let (target, recovery) = (flow_to(&scene, yawed(1.0, deg)), nudged(&scene));
-            if attempt(&mut scene, target, Either, recovery, &what) {
+            if attempt(&mut scene, target, Converges, recovery, &what) {
                 check_direction(&scene, deg, &axial_scene, &what);
             }
         }
@@ -178,7 +182,7 @@ fn flow_directions_axial_yawed_and_reversed() {
         if attempt(
             &mut scene,
             target,
-            Either,
+            Converges,
             recovery,
             "100x52 jump to reversed",
         ) {
@@ -241,16 +245,16 @@ fn flat_ellipses_rectangles_and_four_knots() {
     for spec in sweep_nets() {
         let net = name(&spec);
         let circle_config = config(spec, circle(0.8), axial(1.0));
-        // b/a = 0.05 throughout the flat ones. Measured cold (20×10): the 1.5 × 0.075 ellipse
-        // stops at the cap just above the tolerance (2.3e-6 N), the flat four-knot opening at
-        // 0.25 N, the flat rectangle takes ~100 iterations; from the circle the ellipses converge.
-        // On the paper net the flat ellipse stops at the cap too (3.4e-3 N).
-        let flat = if spec == small() { Converges } else { Either };
+        // b/a = 0.05 throughout the flat ones. Measured cold (2026-12-24), the ellipses through
+        // the circle (`NetGeometry::round_start_radius`): on 20×10 191 and 221 iterations, the
+        // flat rectangle 101; on the paper net 92 and 206, the rectangle 100; from the circle the ellipses converge in 165 and 167 (20×10), 173 and
+        // 196 (paper net). The flat four-knot opening stops at the cap (20×10: 0.29 N after
+        // 200, it converges in 232; paper net: 0.34 N).
         for (opening, cold_expect) in [
-            (Opening::Ellipse { a: 0.8, b: 0.04 }, flat),
-            (Opening::Ellipse { a: 1.5, b: 0.075 }, Either),
+            (Opening::Ellipse { a: 0.8, b: 0.04 }, Converges),
+            (Opening::Ellipse { a: 1.5, b: 0.075 }, Converges),
             (Opening::Rectangle { a: 0.8, b: 0.8 }, Converges),
-            (Opening::Rectangle { a: 1.2, b: 0.06 }, Either),
+            (Opening::Rectangle { a: 1.2, b: 0.06 }, Converges),
             (Opening::FourKnots { a: 0.8, b: 0.8 }, Converges),
             (Opening::FourKnots { a: 0.8, b: 0.04 }, Either),
         ] {
@@ -265,7 +269,7 @@ fn flat_ellipses_rectangles_and_four_knots() {
                 let what = format!("{net} circle 0.8 → ellipse {a} × {b}");
                 let mut scene = build(&circle_config, Converges, &net).unwrap();
                 let (to, back) = (opening_to(&scene, a, b), flow_to(&scene, axial(1.1)));
-                if attempt(&mut scene, to, Either, back, &what) {
+                if attempt(&mut scene, to, Converges, back, &what) {
                     check_on_axis(&scene, &what);
                     if let Some(cold) = &cold {
                         check_same_equilibrium(&scene, cold, |p| p, &what);
@@ -307,11 +311,11 @@ fn twine_laws_from_very_soft_to_very_stiff() {
         for k1 in k1s {
             let law = make(k1);
             // Measured: with k1 ≳ 1e5 N the equilibrium strains (~load/k1 ≲ 3e-7) are so small
-            // that Newton steps keep moving twines across the slack/taut kink of W'' and Newton
-            // wanders for hundreds of steps: the warm steps below may fail. The cold circle
-            // converges at every k1: its sector guess (by continuation in the law's stiffness,
-            // `scene/initial.rs`) is its equilibrium.
-            let expect = if k1 <= 1e4 { Converges } else { Either };
+            // that a warm step from the net at rest (every twine slack) moved twines across the
+            // slack/taut kink of W'' for hundreds of Newton steps and stopped at the cap; a
+            // step from rest is now the cold solve at the target (`scene/cold.rs`), and the
+            // cold circle converges at every k1: its sector guess (by continuation in the law's
+            // stiffness, `scene/initial.rs`) is its equilibrium.
             let mut c = config(small(), circle(0.8), axial(1.0));
             c.law = law.clone();
             let what = format!("20x10 {kind} k1 = {k1:e} N cold at 1 m/s");
@@ -320,7 +324,7 @@ fn twine_laws_from_very_soft_to_very_stiff() {
                 lengths.push((k1, scene.outputs().codend.x));
                 let (to, back) = (flow_to(&scene, axial(3.0)), flow_to(&scene, axial(1.1)));
                 let what = format!("20x10 {kind} k1 = {k1:e} N, 1 → 3 m/s");
-                if attempt(&mut scene, to, expect, back, &what) {
+                if attempt(&mut scene, to, Converges, back, &what) {
                     check_law(&scene, &law, &what);
                 }
             }
@@ -331,7 +335,7 @@ fn twine_laws_from_very_soft_to_very_stiff() {
             let mut scene = build(&c, Converges, &what).unwrap();
             let (to, back) = (flow_to(&scene, axial(1.0)), opening_to(&scene, 0.7, 0.7));
             let what = format!("20x10 {kind} k1 = {k1:e} N, 0 → 1 m/s");
-            if attempt(&mut scene, to, expect, back, &what) {
+            if attempt(&mut scene, to, Converges, back, &what) {
                 check_law(&scene, &law, &what);
             }
         }
@@ -373,8 +377,8 @@ fn nets_from_three_by_two_to_four_hundred_by_two_hundred() {
     let flow = |flow: Vector3<f64>| Inputs { flow, ..start };
     for (what, target, expect) in [
         ("3x2 1 → 5 m/s", flow(axial(5.0)), Converges),
-        ("3x2 yaw 45°", flow(yawed(1.0, 45.0)), Either),
-        ("3x2 reversed", flow(axial(-1.0)), Either),
+        ("3x2 yaw 45°", flow(yawed(1.0, 45.0)), Converges),
+        ("3x2 reversed", flow(axial(-1.0)), Converges),
         ("3x2 opening 0.05 m", at(0.05, 0.05), Converges),
         (
             "3x2 opening 0.99 reach",
@@ -386,7 +390,7 @@ fn nets_from_three_by_two_to_four_hundred_by_two_hundred() {
             at(1.01 * reach, 1.01 * reach),
             Refused,
         ),
-        ("3x2 ellipse 0.8 × 0.04", at(0.8, 0.04), Either),
+        ("3x2 ellipse 0.8 × 0.04", at(0.8, 0.04), Converges),
     ] {
         let mut scene = build(&c, Converges, "3x2").unwrap();
         let recovery = flow_to(&scene, axial(1.1));
@@ -408,12 +412,8 @@ fn nets_from_three_by_two_to_four_hundred_by_two_hundred() {
     }
     for (spec, opening, warm) in large {
         let what = format!("{} {opening:?} cold", name(&spec));
-        let expect = if opening == circle(0.8) {
-            Converges
-        } else {
-            Either
-        };
-        let Some(mut scene) = build(&config(spec, opening, axial(1.0)), expect, &what) else {
+        // Measured on the ellipse: 34 iterations (100×52) and 32 (400×200).
+        let Some(mut scene) = build(&config(spec, opening, axial(1.0)), Converges, &what) else {
             continue;
         };
         check_reach_bound(&scene, &what);

@@ -71,6 +71,7 @@ pub fn json(
         "substeps": r.substeps,
         "mirrored": r.mirrored,
         "mirror_planes": r.mirror_planes,
+        "reflected": r.reflected,
         "load_updates": r.load_updates,
         "catch_front_radius": o.catch_front_radius,
         "catch_front_opening_angle": scene.catch_front_opening_angle(),

@@ -1,14 +1,16 @@
 //! The cold solve: from the initial guess at the scene's inputs, or — where the guess on the
 //! opening is far from the equilibrium and the guess on a circle is not
 //! (`NetGeometry::round_start_radius`: a T90 or square net without knot bending on an
-//! ellipse) — first the equilibrium on that circle, then one warm step to the opening from the
-//! tangent prediction. Measured with `codend solve` (paper law, 1 m/s; direct → this route):
+//! ellipse, or a flat ellipse under dead loads) — first the equilibrium on that circle, then
+//! one warm step to the opening from the tangent prediction. Measured with `codend solve` (paper law, 1 m/s; direct → this route):
 //! 20×10 T90 at 0.4 × 0.3 m 256 → 15 Newton iterations, 0.69 → 0.06 s (Morison drag 496 → 26);
 //! 50×13 T90 (knot side 0.02 m) at 0.69 × 0.41 m 329 → 35, 3.6 → 0.51 s (Morison 395 → 99,
 //! 7.2 → 2.6 s); 50×52 square at 0.29 × 0.17 m 90 → 30, 1.26 → 0.68 s; 20×10 square at
 //! 0.3 × 0.25 m 115 → 20. Where the flow is more than one turn step (15°) and at most 100° off
 //! the axis, first the equilibrium at the axial flow of the same speed, then warm steps turning
-//! the flow (README, *Cold starts at a yawed flow*). A route that fails hands over to the
+//! the flow (README, *Cold starts at a yawed flow*). Where the flow runs back through the
+//! opening (a negative x component) and the scene keeps the mirror in the opening's plane,
+//! the cold solve of the mirrored flow, mirrored back (reversed flow is then the axial one). A route that fails hands over to the
 //! direct solve from the guess, within the same time budget.
 
 use super::{ColdStart, Inputs, Scene, SceneError, SolveReport};
@@ -50,7 +52,13 @@ impl Scene {
     ) -> Result<SolveReport, SceneError> {
         let inputs = self.state.inputs;
         let auto = self.settings.cold_start == ColdStart::Auto;
-        let circle = self.geometry.round_start_radius().filter(|_| auto);
+        if auto && inputs.flow.x < 0.0 {
+            if let Some(report) = self.cold_through_the_mirrored_flow(inputs, progress, start)? {
+                return Ok(report);
+            }
+        }
+        let dead = !self.loads.follow_the_net(&inputs);
+        let circle = self.geometry.round_start_radius(dead).filter(|_| auto);
         let turned = turned_flow(&inputs).filter(|_| auto && circle.is_none());
         if circle.is_some() || turned.is_some() {
             let guess = self.state.clone();
@@ -71,6 +79,39 @@ impl Scene {
             }
         }
         self.equilibrate(inputs, 0.0, progress, start)
+    }
+
+    /// A step from the net at rest (no flow: every twine slack, its shape whatever the last
+    /// solve left, no better a start than the guess) to a flow: the cold solve at `target`
+    /// from its guess, as [`Scene::solve_cold`]. `None` where the scene is not at rest or
+    /// that solve did not converge (the state is then as before, for the warm step).
+    /// Measured on the stress suite's 20×10 net, 0 → 1 m/s with k1 = 1e5 N: the warm step
+    /// stopped at the cap (1,200 iterations in 6 sub-steps, 3.5e-2 N); the circle's guess is
+    /// its equilibrium. The predictor's path restarts at `at`, the step's path parameter.
+    pub(super) fn step_from_rest(
+        &mut self,
+        target: Inputs,
+        at: f64,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Option<Result<SolveReport, SceneError>> {
+        let at_rest = self.state.inputs.flow == Vector3::zeros() && self.state.converged;
+        if !at_rest || target.flow == Vector3::zeros() {
+            return None;
+        }
+        let start = Instant::now();
+        let saved = self.state.clone();
+        let result = self.guess_at(&target, start).and_then(|()| {
+            self.history.clear();
+            self.equilibrate_cold(progress, start)
+        });
+        match result {
+            Ok(report) => {
+                self.start_path_at(at);
+                Some(Ok(report))
+            }
+            Err(SceneError::NotConverged(_)) => self.return_to(saved).err().map(Err),
+            Err(e) => Some(self.return_to(saved).and(Err(e))),
+        }
     }
 
     /// The equilibrium at the axial flow of the same speed from its own guess (the
@@ -162,7 +203,7 @@ impl Scene {
 }
 
 /// The report of two solves in a row: `second`'s, with the counts of both, timed from `start`.
-fn followed_by(first: &SolveReport, second: SolveReport, start: Instant) -> SolveReport {
+pub(super) fn followed_by(first: &SolveReport, second: SolveReport, start: Instant) -> SolveReport {
     SolveReport {
         iterations: first.iterations + second.iterations,
         substeps: first.substeps + second.substeps,

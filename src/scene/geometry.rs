@@ -32,6 +32,10 @@ pub(crate) enum NetGeometry {
     },
 }
 
+/// The ratio of an elliptic opening's axes below which a cold solve under dead loads goes
+/// through the circle first ([`NetGeometry::round_start_radius`]).
+const FLAT_RATIO: f64 = 0.1;
+
 impl NetGeometry {
     pub fn build(config: &SceneConfig, base: Option<&Path>) -> Result<Self, SceneError> {
         let file_net = match &config.net {
@@ -288,8 +292,14 @@ impl NetGeometry {
     /// equilibrium. `None` elsewhere: the diamond's own guess (rows shortened so that no twine
     /// is overstretched) measured no slower, and with knot bending (not convex) the route
     /// reached another, higher-energy equilibrium (20×10 diamond, k_b = 0.01 N·m/rad: 0.1 m
-    /// away).
-    pub fn round_start_radius(&self) -> Option<f64> {
+    /// away). Under dead loads a flat ellipse (b/a below [`FLAT_RATIO`]) takes the route too,
+    /// whatever the mesh: on the paper net at 0.8 × 0.04 and 1.5 × 0.075 m the diamond's guess
+    /// stopped at the cap (3.4e-3 and 2.6e-4 N after 200 iterations), the route converges in
+    /// 92 and 206 (1.5 and 3.2 s); on the 20×10 net of 0.25 m meshes it is slower (145 → 191
+    /// and 162 → 221 iterations, 0.03 → 0.06 s), and at b/a = 0.2 and 0.375 slower on both
+    /// nets; under Morison drag it was no surer (paper net: both fail at 0.05, the route
+    /// converged at 0.2 in 17.8 s; 20×10 at 0.05: 115 → 384 iterations), so not there.
+    pub fn round_start_radius(&self, dead_loads: bool) -> Option<f64> {
         let NetGeometry::Codend {
             codend,
             opening_stiffness,
@@ -298,9 +308,11 @@ impl NetGeometry {
         else {
             return None;
         };
-        let poor_guess = codend.mesh != MeshType::Diamond && *opening_stiffness == 0.0;
+        let flat = |a: f64, b: f64| dead_loads && a.min(b) < FLAT_RATIO * a.max(b);
+        let poor_guess =
+            |a, b| (codend.mesh != MeshType::Diamond || flat(a, b)) && *opening_stiffness == 0.0;
         match codend.opening {
-            Opening::Ellipse { a, b } if poor_guess && a != b => Some((a * b).sqrt()),
+            Opening::Ellipse { a, b } if poor_guess(a, b) && a != b => Some((a * b).sqrt()),
             _ => None,
         }
     }

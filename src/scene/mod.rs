@@ -18,6 +18,7 @@ mod loads;
 mod memory_error;
 mod minimisation;
 mod objective;
+mod opening_mirror;
 mod predictor;
 mod restore;
 mod scene_file;
@@ -408,6 +409,12 @@ impl Scene {
             self.last_report =
                 SolveReport::without_work(Termination::Converged, self.outputs().residual, true);
             return Ok(self.last_report);
+        }
+        if let Some(result) = self.step_from_rest(inputs, at, progress) {
+            return result;
+        }
+        if let Some(result) = self.step_from_the_mirror_image(inputs, at, progress) {
+            return result;
         }
         self.equilibrate(inputs, at, progress, Instant::now())
     }

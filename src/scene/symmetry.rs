@@ -25,7 +25,7 @@ use nalgebra::Vector3;
 
 /// Relative asymmetry (to the largest value compared) below which positions or loads count as
 /// mirror images: they come from the same formulas at mirrored angles, equal to rounding.
-const ROUNDING: f64 = 1e-12;
+pub(super) const ROUNDING: f64 = 1e-12;
 
 /// The mirror symmetries the scene may use: the net's in z = 0 and in y = 0 (in that order),
 /// unless the settings turn them off or the mesh-opening stiffness's corners are not mirror
@@ -143,6 +143,6 @@ impl Scene {
     }
 }
 
-fn largest<'a>(v: impl Iterator<Item = &'a Vector3<f64>>) -> f64 {
+pub(super) fn largest<'a>(v: impl Iterator<Item = &'a Vector3<f64>>) -> f64 {
     v.map(|p| p.norm()).fold(0.0, f64::max)
 }

@@ -120,6 +120,10 @@ pub struct SolveReport {
     /// How many mirror planes the last solve used: 0 (the whole net), 1 (the half symmetric in
     /// z = 0 or y = 0) or 2 (the quarter symmetric in both).
     pub mirror_planes: usize,
+    /// Whether the equilibrium was solved at the flow mirrored in the opening's plane (x → −x)
+    /// and mirrored back: a cold start at a flow blowing the net back through its opening
+    /// (`cold.rs`).
+    pub reflected: bool,
 }
 
 impl SolveReport {
@@ -144,6 +148,7 @@ impl SolveReport {
             krylov_products: 0,
             mirrored: false,
             mirror_planes: 0,
+            reflected: false,
         }
     }
 }

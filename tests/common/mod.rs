@@ -7,6 +7,7 @@
 
 #![allow(dead_code)]
 
+pub mod cold_start;
 pub mod symmetric;
 
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy, TwineLaw};
