@@ -459,7 +459,8 @@ pub struct Workspaces {
     pub warm_factor: Option<usize>,
     /// The energy's reduction to its mirror-symmetric unknowns (`scene/symmetry.rs`).
     pub mirror_fold: Option<usize>,
-    /// The sensitivities' lockstep Krylov workspaces (`scene/tangent.rs`), bytes (0: none).
+    /// The sensitivities' lockstep Krylov workspaces (`scene/tangent.rs`) and the tangents
+    /// kept with their columns (`scene/sensitivity.rs`), bytes (0: none).
     pub derivative_blocks: u64,
 }
 
@@ -551,7 +552,8 @@ impl Scene {
             derivative_blocks: [&self.warm, &self.warm_odd, &self.warm_odd_y]
                 .iter()
                 .filter_map(|w| w.as_ref()?.block.as_ref().map(|b| b.bytes()))
-                .fold(0, u64::saturating_add),
+                .fold(0, u64::saturating_add)
+                .saturating_add(self.sensitivities.as_ref().map_or(0, |k| k.tangent_bytes())),
         }
     }
 

@@ -131,13 +131,29 @@ fn entries(change: &Inputs) -> [f64; 6] {
     ]
 }
 
-/// The columns of [`Sensitivities`] computed so far at the equilibrium of one scene epoch, and
-/// of the shape outputs (per unit change of each input; row by row, a few numbers a row).
+/// The columns of [`Sensitivities`] computed so far at the equilibrium of one scene epoch, the
+/// tangents they came from (m per node per unit change of each input), and the shape outputs'
+/// columns computed from those tangents when first asked (row by row, a few numbers a row).
 pub(super) struct KeptSensitivities {
     epoch: u64,
     matrix: Sensitivities,
-    shapes: [ShapeChange; 6],
+    tangents: [Option<Vec<Vector3<f64>>>; 6],
+    shapes: [Option<ShapeChange>; 6],
     known: [bool; 6],
+    /// Whether the reduction has been chosen for this equilibrium (once: the same inputs and
+    /// the same symmetric shape give the same choice).
+    reduced: bool,
+}
+
+impl KeptSensitivities {
+    /// Bytes of the kept tangents (for the memory limit).
+    pub(super) fn tangent_bytes(&self) -> u64 {
+        self.tangents
+            .iter()
+            .flatten()
+            .map(|t| (t.len() * std::mem::size_of::<Vector3<f64>>()) as u64)
+            .sum()
+    }
 }
 
 impl Scene {
@@ -153,16 +169,32 @@ impl Scene {
     }
 
     /// The first-order change of the shape outputs (`profile`, `catch.frontOpeningAngle`) at
-    /// the current equilibrium when the inputs change by `change`, from the same columns as
-    /// [`Scene::output_change`] (solved once for both).
+    /// the current equilibrium when the inputs change by `change`, from the same tangents as
+    /// [`Scene::output_change`] (solved once for both; the shape's columns computed from them
+    /// when first asked).
     pub fn shape_change(&mut self, change: &Inputs) -> Result<ShapeChange, SceneError> {
         let d = entries(change);
         self.columns(std::array::from_fn(|j| d[j] != 0.0))?;
-        let shapes = &self.sensitivities.as_ref().expect("set by columns").shapes;
-        let rows = shapes.iter().map(|c| c.profile.len()).max().unwrap_or(0);
+        let mut kept = self.sensitivities.take().expect("set by columns");
+        for j in 0..6 {
+            if d[j] == 0.0 || kept.shapes[j].is_some() {
+                continue;
+            }
+            let dx = kept.tangents[j].as_ref().expect("kept with its column");
+            let unit = Sensitivities::unit(j);
+            let shape = self.shape_change_along(&self.state.positions, dx, unit.blocked_meshes);
+            kept.shapes[j] = Some(shape);
+        }
+        let shapes = &self.sensitivities.insert(kept).shapes;
+        let rows = shapes
+            .iter()
+            .flatten()
+            .map(|c| c.profile.len())
+            .max()
+            .unwrap_or(0);
         let mut total = ShapeChange::zero(rows);
         for (j, column) in shapes.iter().enumerate() {
-            if d[j] != 0.0 {
+            if let (true, Some(column)) = (d[j] != 0.0, column) {
                 total.add_scaled(d[j], column);
             }
         }
@@ -191,8 +223,10 @@ impl Scene {
                 matrix: Sensitivities {
                     matrix: [[0.0; 6]; 12],
                 },
-                shapes: std::array::from_fn(|_| ShapeChange::zero(0)),
+                tangents: std::array::from_fn(|_| None),
+                shapes: std::array::from_fn(|_| None),
                 known: [false; 6],
+                reduced: false,
             }));
         }
         let known = self.sensitivities.as_ref().expect("set above").known;
@@ -211,8 +245,12 @@ impl Scene {
     /// (the door-spread loop: the opening's) and for all of them once.
     fn compute_columns(&mut self, needed: [bool; 6], known: [bool; 6]) -> Result<(), SceneError> {
         let (inputs, x) = (self.state.inputs, std::mem::take(&mut self.state.positions));
-        // On the symmetric half when the equilibrium keeps the mirror, as `Scene::tangent`.
-        self.choose_reduction(&inputs, &x);
+        // On the symmetric half when the equilibrium keeps the mirror, as `Scene::tangent`
+        // (chosen once per equilibrium: ~1 ms a mirror on the paper net).
+        let kept = self.sensitivities.as_mut().expect("set by the caller");
+        if !std::mem::replace(&mut kept.reduced, true) {
+            self.choose_reduction(&inputs, &x);
+        }
         // The flow across a mirror's plane is a group of its own, on the displacements that
         // mirror reverses.
         let across: Vec<usize> = [2, 1]
@@ -225,18 +263,18 @@ impl Scene {
         let result = self.solve_groups(&x, &inputs, &groups, needed, known);
         self.state.positions = x;
         let kept = self.sensitivities.as_mut().expect("set by the caller");
-        for (j, column, shape) in result? {
+        for (j, column, tangent) in result? {
             for (row, v) in kept.matrix.matrix.iter_mut().zip(column) {
                 row[j] = v;
             }
-            kept.shapes[j] = shape;
+            kept.tangents[j] = Some(tangent);
             kept.known[j] = true;
         }
         Ok(())
     }
 
-    /// The columns `(input, column, shape column)` of the `groups` with a `needed` column not `known`, at
-    /// the equilibrium `x` of `inputs`.
+    /// The columns `(input, column, tangent)` of the `groups` with a `needed` column not
+    /// `known`, at the equilibrium `x` of `inputs`.
     fn solve_groups(
         &mut self,
         x: &[Vector3<f64>],
@@ -244,7 +282,7 @@ impl Scene {
         groups: &[Vec<usize>],
         needed: [bool; 6],
         known: [bool; 6],
-    ) -> Result<Vec<(usize, [f64; 12], ShapeChange)>, SceneError> {
+    ) -> Result<Vec<(usize, [f64; 12], Vec<Vector3<f64>>)>, SceneError> {
         let mut loads = vec![Vector3::zeros(); x.len()];
         self.loads.at(&self.geometry, x, inputs, &mut loads)?;
         let mut columns = Vec::with_capacity(6);
@@ -254,10 +292,9 @@ impl Scene {
             }
             let units: Vec<Inputs> = group.iter().map(|&j| Sensitivities::unit(j)).collect();
             let tangents = self.tangents_at(x, inputs, &units, TANGENT_RTOL)?;
-            for ((&j, unit), dx) in group.iter().zip(&units).zip(&tangents) {
-                let outputs = self.output_change_along(x, &loads, unit, dx)?.values();
-                let shape = self.shape_change_along(x, dx, unit.blocked_meshes);
-                columns.push((j, outputs, shape));
+            for ((&j, unit), dx) in group.iter().zip(&units).zip(tangents) {
+                let outputs = self.output_change_along(x, &loads, unit, &dx)?.values();
+                columns.push((j, outputs, dx));
             }
         }
         Ok(columns)
