@@ -10,8 +10,7 @@
 //! bit, restoring that state gives it back, and a following reasonable step converges
 //! (`support::attempt`). Cases marked `Converges` are ones the solver is measured to reach and
 //! that are physically benign: an error there fails the test. `Either` marks the known weak
-//! spots (measured 2026-12-24: the flat four-knot opening cold, which needs 232 iterations on
-//! the 20×10 net against the cap of 200; the opening exactly at the net's reach, where the
+//! spots (measured 2026-12-24, the one left: the opening exactly at the net's reach, where the
 //! check compares equal numbers), `Refused` what the contract says must be refused.
 //!
 //! The budgets (`stress/budgets.rs`): the memory limit holds at any limit (refused with the
@@ -248,15 +247,16 @@ fn flat_ellipses_rectangles_and_four_knots() {
         // b/a = 0.05 throughout the flat ones. Measured cold (2026-12-24), the ellipses through
         // the circle (`NetGeometry::round_start_radius`): on 20×10 191 and 221 iterations, the
         // flat rectangle 101; on the paper net 92 and 206, the rectangle 100; from the circle the ellipses converge in 165 and 167 (20×10), 173 and
-        // 196 (paper net). The flat four-knot opening stops at the cap (20×10: 0.29 N after
-        // 200, it converges in 232; paper net: 0.34 N).
+        // 196 (paper net); the flat four-knot opening through the round one of radius
+        // (a + b)/2 in 251 (20×10) and 584 (paper net), where from its own guess it stopped at
+        // the cap (0.29 and 0.34 N).
         for (opening, cold_expect) in [
             (Opening::Ellipse { a: 0.8, b: 0.04 }, Converges),
             (Opening::Ellipse { a: 1.5, b: 0.075 }, Converges),
             (Opening::Rectangle { a: 0.8, b: 0.8 }, Converges),
             (Opening::Rectangle { a: 1.2, b: 0.06 }, Converges),
             (Opening::FourKnots { a: 0.8, b: 0.8 }, Converges),
-            (Opening::FourKnots { a: 0.8, b: 0.04 }, Either),
+            (Opening::FourKnots { a: 0.8, b: 0.04 }, Converges),
         ] {
             let what = format!("{net} cold {opening:?}");
             let mut cold = build(&config(spec, opening, axial(1.0)), cold_expect, &what);

@@ -298,7 +298,12 @@ impl NetGeometry {
     /// 92 and 206 (1.5 and 3.2 s); on the 20×10 net of 0.25 m meshes it is slower (145 → 191
     /// and 162 → 221 iterations, 0.03 → 0.06 s), and at b/a = 0.2 and 0.375 slower on both
     /// nets; under Morison drag it was no surer (paper net: both fail at 0.05, the route
-    /// converged at 0.2 in 17.8 s; 20×10 at 0.05: 115 → 384 iterations), so not there.
+    /// converged at 0.2 in 17.8 s; 20×10 at 0.05: 115 → 384 iterations), so not there. A
+    /// flat four-knot opening likewise goes through the round one of half the sum of its
+    /// semi-axes (the "circle" of a four-knot opening is the round one): at 0.8 × 0.04 m its own
+    /// guess stopped at the cap (0.29 N on 20×10, 0.34 N on the paper net), the route
+    /// converges in 251 and 584 iterations (0.08 and 7.4 s); every radius tried from 0.25 to
+    /// 0.8 m converged on the paper net (417–592 iterations), √(ab) = 0.18 m did not.
     pub fn round_start_radius(&self, dead_loads: bool) -> Option<f64> {
         let NetGeometry::Codend {
             codend,
@@ -313,6 +318,9 @@ impl NetGeometry {
             |a, b| (codend.mesh != MeshType::Diamond || flat(a, b)) && *opening_stiffness == 0.0;
         match codend.opening {
             Opening::Ellipse { a, b } if poor_guess(a, b) && a != b => Some((a * b).sqrt()),
+            Opening::FourKnots { a, b } if flat(a, b) && *opening_stiffness == 0.0 => {
+                Some(0.5 * (a + b))
+            }
             _ => None,
         }
     }
