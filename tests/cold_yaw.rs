@@ -32,6 +32,41 @@ fn a_yawed_flow_starts_cold_through_the_axial_flow_at_the_direct_solves_equilibr
     }
 }
 
+/// How far two equilibria under Morison drag at 90° may be apart, m: the net lies almost in
+/// the opening's plane with 204 of its 800 twines slack, so where a solve stops along the soft
+/// directions is the tolerance times their compliance: solves along different paths measured
+/// 6.6e-6 m apart at 1e-6 N, and 3.7e-10 and 3.0e-9 m at 1e-9 N (at most 6.6 m/N). Bound:
+/// 10 m/N times the tolerance.
+const SAME_ACROSS_THE_AXIS: f64 = 10.0 * TIGHT;
+
+#[test]
+fn morison_drag_across_the_axis_starts_cold_at_the_equilibrium_of_a_slow_turn() {
+    // The direct solve at 90° stops at the cap (0.32 N after 200 iterations), and the route in
+    // turns of 15° failed at its last (75° → 90°); beyond 75° it now turns by 5°. Checked
+    // against another path: warm steps of 10° from the axial flow.
+    let c = config(LoadModel::morison(), 90.0, ColdStart::Auto, 200);
+    let routed = Scene::new(&c, None).unwrap_or_else(|e| panic!("routed: {e}"));
+    assert!(routed.outputs().residual <= TIGHT);
+    let mut turned = Scene::new(
+        &config(LoadModel::morison(), 0.0, ColdStart::Auto, 200),
+        None,
+    )
+    .expect("axial");
+    for k in 1..=9 {
+        let mut target = turned.inputs();
+        let t = (10.0 * k as f64).to_radians();
+        target.flow = nalgebra::Vector3::new(t.cos(), t.sin(), 0.0);
+        if k == 9 {
+            target.flow = routed.inputs().flow;
+        }
+        turned
+            .update(target)
+            .unwrap_or_else(|e| panic!("turn to {}°: {e}", 10 * k));
+    }
+    let gap = largest_gap(routed.positions(), turned.positions());
+    assert!(gap <= SAME_ACROSS_THE_AXIS, "{gap:e} m apart");
+}
+
 #[test]
 fn the_paper_loads_at_forty_five_degrees_stop_at_the_cap_without_the_route() {
     // What the route is for: the solve from the guess at 45° needs more than the default 200

@@ -1,17 +1,19 @@
 //! The cold solve: from the initial guess at the scene's inputs, or — where the guess on the
 //! opening is far from the equilibrium and the guess on a circle is not
 //! (`NetGeometry::round_start_radius`: a T90 or square net without knot bending on an
-//! ellipse, or a flat ellipse under dead loads) — first the equilibrium on that circle, then
-//! one warm step to the opening from the tangent prediction. Measured with `codend solve` (paper law, 1 m/s; direct → this route):
-//! 20×10 T90 at 0.4 × 0.3 m 256 → 15 Newton iterations, 0.69 → 0.06 s (Morison drag 496 → 26);
-//! 50×13 T90 (knot side 0.02 m) at 0.69 × 0.41 m 329 → 35, 3.6 → 0.51 s (Morison 395 → 99,
-//! 7.2 → 2.6 s); 50×52 square at 0.29 × 0.17 m 90 → 30, 1.26 → 0.68 s; 20×10 square at
-//! 0.3 × 0.25 m 115 → 20. Where the flow is more than one turn step (15°) and at most 100° off
-//! the axis, first the equilibrium at the axial flow of the same speed, then warm steps turning
-//! the flow (README, *Cold starts at a yawed flow*). Where the flow runs back through the
+//! ellipse, or a flat ellipse or four-knot opening under dead loads) — first the equilibrium
+//! on that circle, then one warm step to the opening from the tangent prediction. Measured
+//! with `codend solve` (paper law, 1 m/s; direct → this route): 20×10 T90 at 0.4 × 0.3 m
+//! 256 → 15 Newton iterations, 0.69 → 0.06 s (Morison drag 496 → 26); 50×13 T90 (knot side
+//! 0.02 m) at 0.69 × 0.41 m 329 → 35, 3.6 → 0.51 s (Morison 395 → 99, 7.2 → 2.6 s); 50×52
+//! square at 0.29 × 0.17 m 90 → 30, 1.26 → 0.68 s; 20×10 square at 0.3 × 0.25 m 115 → 20.
+//! Where the flow is more than one turn step (15°) and at most 100° off the axis, first the
+//! equilibrium at the axial flow of the same speed, then warm steps turning the flow (finer
+//! beyond 75°; README, *Cold starts at a yawed flow*). Where the flow runs back through the
 //! opening (a negative x component) and the scene keeps the mirror in the opening's plane,
-//! the cold solve of the mirrored flow, mirrored back (reversed flow is then the axial one). A route that fails hands over to the
-//! direct solve from the guess, within the same time budget.
+//! the cold solve of the mirrored flow, mirrored back (reversed flow is then the axial one).
+//! A route that fails hands over to the direct solve from the guess, within the same time
+//! budget.
 
 use super::{ColdStart, Inputs, Scene, SceneError, SolveReport};
 use crate::solver::Progress;
@@ -23,6 +25,15 @@ use std::time::Instant;
 /// steps of 30°) but takes 1,153–1,298 iterations in steps of 10°–20° (0.7–0.8 s); under the
 /// paper's loads every step size converges.
 const TURN_STEP: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
+/// Beyond this angle between the flow and the axis the route turns by at most [`FINE_STEP`],
+/// rad: the net lies ever closer to the opening's plane, and on the 20×10 net under Morison
+/// drag the turn 75° → 90° failed in one step (766 iterations in 9 sub-steps, 9.8e-2 N) but
+/// converged in steps of 5° or 2.5° (the whole route 989 and 904 iterations, 1.2 s).
+const FINE_FROM: f64 = 75.0 * std::f64::consts::PI / 180.0;
+
+/// The largest turn per warm step beyond [`FINE_FROM`], rad.
+const FINE_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// Largest angle between the flow and the axis for which a cold start goes through the axial
 /// flow, rad: beyond it (the flow blowing the net back through its opening) the direct solve
@@ -40,6 +51,21 @@ fn turned_flow(inputs: &Inputs) -> Option<f64> {
     }
     let angle = (inputs.flow.x / speed).clamp(-1.0, 1.0).acos();
     (angle > TURN_STEP && angle <= TURNED_UP_TO).then_some(angle)
+}
+
+/// The angles (rad) the route through the axial flow turns the flow to on its way to `angle`:
+/// equal turns of at most [`TURN_STEP`] up to [`FINE_FROM`], then of at most [`FINE_STEP`].
+fn turn_angles(angle: f64) -> Vec<f64> {
+    let coarse_to = angle.min(FINE_FROM);
+    let coarse = (coarse_to / TURN_STEP).ceil() as usize;
+    let mut angles: Vec<f64> = (1..=coarse)
+        .map(|k| coarse_to * k as f64 / coarse as f64)
+        .collect();
+    if angle > coarse_to {
+        let fine = ((angle - coarse_to) / FINE_STEP).ceil() as usize;
+        angles.extend((1..=fine).map(|k| coarse_to + (angle - coarse_to) * k as f64 / fine as f64));
+    }
+    angles
 }
 
 impl Scene {
@@ -135,12 +161,11 @@ impl Scene {
         };
         self.guess_at(&axial, start)?;
         let mut total = self.equilibrate(axial, 0.0, progress, start)?;
-        let turns = (angle / TURN_STEP).ceil() as usize;
-        for k in 1..=turns {
-            let flow = if k == turns {
+        let angles = turn_angles(angle);
+        for (k, &t) in angles.iter().enumerate() {
+            let flow = if k + 1 == angles.len() {
                 inputs.flow
             } else {
-                let t = angle * k as f64 / turns as f64;
                 speed * (Vector3::x() * t.cos() + across * t.sin())
             };
             // From the tangent prediction, corrected by Newton on the residual, as from the
