@@ -33,6 +33,9 @@ CATEGORY = {DISCARD: "logStatusDiscard", ERROR: "logStatusError"}
 LONG = os.environ.get("CODEND_STRESS") == "long"
 PAPER_NET = {"net.meshesAround": 100, "net.meshesAlong": 52, "net.meshSide": 0.05}
 NET = PAPER_NET if LONG else SMALL
+# What the cases measured to converge on the small net expect (2026-12-24); on the paper net
+# (CODEND_STRESS=long) those outcomes were not measured with this expectation, so any clean end.
+CONVERGES = "any" if LONG else "ok"
 N = NET["net.meshesAround"]
 M = NET["net.meshesAlong"]
 L0 = NET["net.meshSide"]
@@ -219,8 +222,10 @@ def test_flow_speed_from_a_cold_start(slave, speed):
 
 
 YAWS = {
-    # Unit speed in the x-y plane. Yawed flow swings the whole net round: the step may need
-    # continuation, or fail (fmi2Discard) when halving the change 5 times is not enough.
+    # Unit speed in the x-y plane. Yawed flow swings the whole net round. Measured on the small
+    # net (2026-12-24): every case converges but the one step 0 → 90° (fmi2Discard after 1,702
+    # iterations in 10 sub-steps, 2.2e-2 N), which may fail; reversed flow is the mirror image
+    # of the axial equilibrium in the opening's plane (0 iterations), cold or as a step.
     "yaw-45": (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0),
     "yaw-90": (0.0, 1.0, 0.0),
     "reversed": (-1.0, 0.0, 0.0),
@@ -230,12 +235,13 @@ YAWS = {
 @pytest.mark.parametrize("flow", YAWS.values(), ids=YAWS.keys())
 def test_yawed_and_reversed_flow_as_a_step(slave, flow):
     s = stress_init(slave, {}, expect="ok")
-    stress_step(s, dict(zip(["flow.x", "flow.y", "flow.z"], flow)))
+    expect = "any" if flow == YAWS["yaw-90"] else CONVERGES
+    stress_step(s, dict(zip(["flow.x", "flow.y", "flow.z"], flow)), expect)
 
 
 @pytest.mark.parametrize("flow", YAWS.values(), ids=YAWS.keys())
 def test_yawed_and_reversed_flow_from_a_cold_start(slave, flow):
-    stress_init(slave, dict(zip(["flow.x", "flow.y", "flow.z"], flow)))
+    stress_init(slave, dict(zip(["flow.x", "flow.y", "flow.z"], flow)), CONVERGES)
 
 
 # ---------------------------------------------------------------------------------------
@@ -252,8 +258,10 @@ def opening_cases():
     for shape in SHAPES:
         reach = REACHES[shape]
         for a in [0.05, 0.4, 1.2, 0.99 * reach, 1.01 * reach, 1.3 * reach]:
-            # Beyond the reach the design refuses the opening (fmi2Discard, "cannot be reached").
-            expect = "discard" if a > reach else "any"
+            # Beyond the reach the design refuses the opening (fmi2Discard, "cannot be reached");
+            # within it every case converges (measured 2026-12-24) but the cold start of the
+            # 0.05 m four-knot opening, which may fail.
+            expect = "discard" if a > reach else CONVERGES
             yield pytest.param(shape, a, expect, id=f"{SHAPES[shape]}-{a:.3f}m")
 
 
@@ -271,6 +279,8 @@ def test_opening_size_from_a_cold_start(slave, shape, a, expect):
     fixed = 4 if shape == 3 else N
     # The first equilibrium of an unreachable opening is an initialisation error.
     expect = "error" if expect == "discard" else expect
+    if shape == 3 and a == 0.05:
+        expect = "any"
     stress_init(slave, {"opening.shape": shape, "opening.a": a, "opening.b": a}, expect, fixed)
 
 
@@ -278,8 +288,8 @@ def test_opening_size_from_a_cold_start(slave, shape, a, expect):
 def test_flat_ellipse(slave, a):
     # b/a = 0.05: the opening is nearly a slit; many twines go slack.
     s = stress_init(slave, {}, expect="ok")
-    stress_step(s, {"opening.a": a, "opening.b": 0.05 * a})
-    stress_init(slave, {"opening.a": a, "opening.b": 0.05 * a})
+    stress_step(s, {"opening.a": a, "opening.b": 0.05 * a}, CONVERGES)
+    stress_init(slave, {"opening.a": a, "opening.b": 0.05 * a}, CONVERGES)
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,9 +304,9 @@ def test_twine_stiffness(slave, k1, law):
     # Cubic: the paper's law scaled to k1, so that it stays a valid (stiffening) law.
     scale = 0.0 if law == "linear" else k1 / PAPER_K[0]
     k = {"twine.k1": k1, "twine.k2": PAPER_K[1] * scale, "twine.k3": PAPER_K[2] * scale}
-    s = stress_init(slave, k)
+    s = stress_init(slave, k, CONVERGES)
     if s is not None:
-        stress_step(s, {"flow.x": 1.5})
+        stress_step(s, {"flow.x": 1.5}, CONVERGES)
 
 
 @pytest.mark.parametrize("k1", [10.0, 100.0])
