@@ -127,9 +127,10 @@ fn flow_directions_axial_yawed_and_reversed() {
     address_space::cap_address_space();
     let base = config(small(), circle(0.8), axial(1.0));
     let axial_scene = build(&base, Converges, "20x10 axial").unwrap();
-    // One step from axial; measured: 45° converges in 3 sub-steps, 90° in 9; reversed and
-    // 135° start from the mirror image in the opening's plane (`scene/opening_mirror.rs`):
-    // reversed is then no change, 135° a step of 45°.
+    // One step from axial, in turns of at most 15° (5° beyond 75°) inside the step
+    // (`scene/turns.rs`); measured: 45° 281 iterations in 3 turns, 90° 1,130 in 8 (12
+    // sub-steps); reversed and 135° start from the mirror image in the opening's plane
+    // (`scene/opening_mirror.rs`): reversed is then no change, 135° a step of 45°.
     let mut jumps = vec![(45.0, Converges), (90.0, Converges), (180.0, Converges)];
     if long_mode() {
         jumps.push((135.0, Converges));

@@ -24,16 +24,16 @@ use std::time::Instant;
 /// on the 20×10 net of 0.25 m meshes, 0 → 90° yaw under Morison drag fails in one step (and in
 /// steps of 30°) but takes 1,153–1,298 iterations in steps of 10°–20° (0.7–0.8 s); under the
 /// paper's loads every step size converges.
-const TURN_STEP: f64 = 15.0 * std::f64::consts::PI / 180.0;
+pub(super) const TURN_STEP: f64 = 15.0 * std::f64::consts::PI / 180.0;
 
 /// Beyond this angle between the flow and the axis the route turns by at most [`FINE_STEP`],
 /// rad: the net lies ever closer to the opening's plane, and on the 20×10 net under Morison
 /// drag the turn 75° → 90° failed in one step (766 iterations in 9 sub-steps, 9.8e-2 N) but
 /// converged in steps of 5° or 2.5° (the whole route 989 and 904 iterations, 1.2 s).
-const FINE_FROM: f64 = 75.0 * std::f64::consts::PI / 180.0;
+pub(super) const FINE_FROM: f64 = 75.0 * std::f64::consts::PI / 180.0;
 
 /// The largest turn per warm step beyond [`FINE_FROM`], rad.
-const FINE_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
+pub(super) const FINE_STEP: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
 /// Largest angle between the flow and the axis for which a cold start goes through the axial
 /// flow, rad: beyond it (the flow blowing the net back through its opening) the direct solve

@@ -29,6 +29,7 @@ mod shape;
 mod state;
 mod symmetry;
 mod tangent;
+mod turns;
 mod types;
 
 pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMORY_LIMIT_MB};
@@ -414,6 +415,9 @@ impl Scene {
             return result;
         }
         if let Some(result) = self.step_from_the_mirror_image(inputs, at, progress) {
+            return result;
+        }
+        if let Some(result) = self.step_by_turns(inputs, at, progress) {
             return result;
         }
         self.equilibrate(inputs, at, progress, Instant::now())

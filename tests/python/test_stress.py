@@ -222,10 +222,11 @@ def test_flow_speed_from_a_cold_start(slave, speed):
 
 
 YAWS = {
-    # Unit speed in the x-y plane. Yawed flow swings the whole net round. Measured on the small
-    # net (2026-12-24): every case converges but the one step 0 → 90° (fmi2Discard after 1,702
-    # iterations in 10 sub-steps, 2.2e-2 N), which may fail; reversed flow is the mirror image
-    # of the axial equilibrium in the opening's plane (0 iterations), cold or as a step.
+    # Unit speed in the x-y plane. Yawed flow swings the whole net round: a step turns it in
+    # turns of at most 15° (5° beyond 75° off the axis) inside the step, a cold start through
+    # the axial flow the same way; reversed flow is the mirror image of the axial equilibrium in
+    # the opening's plane (0 iterations). Measured on the small net (2026-12-24): all converge
+    # (the one step 0 → 90° had failed, fmi2Discard after 1,702 iterations, before the turns).
     "yaw-45": (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0),
     "yaw-90": (0.0, 1.0, 0.0),
     "reversed": (-1.0, 0.0, 0.0),
@@ -235,8 +236,7 @@ YAWS = {
 @pytest.mark.parametrize("flow", YAWS.values(), ids=YAWS.keys())
 def test_yawed_and_reversed_flow_as_a_step(slave, flow):
     s = stress_init(slave, {}, expect="ok")
-    expect = "any" if flow == YAWS["yaw-90"] else CONVERGES
-    stress_step(s, dict(zip(["flow.x", "flow.y", "flow.z"], flow)), expect)
+    stress_step(s, dict(zip(["flow.x", "flow.y", "flow.z"], flow)), CONVERGES)
 
 
 @pytest.mark.parametrize("flow", YAWS.values(), ids=YAWS.keys())
