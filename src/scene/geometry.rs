@@ -313,14 +313,17 @@ impl NetGeometry {
         else {
             return None;
         };
+        if *opening_stiffness != 0.0 {
+            return None;
+        }
         let flat = |a: f64, b: f64| dead_loads && a.min(b) < FLAT_RATIO * a.max(b);
-        let poor_guess =
-            |a, b| (codend.mesh != MeshType::Diamond || flat(a, b)) && *opening_stiffness == 0.0;
         match codend.opening {
-            Opening::Ellipse { a, b } if poor_guess(a, b) && a != b => Some((a * b).sqrt()),
-            Opening::FourKnots { a, b } if flat(a, b) && *opening_stiffness == 0.0 => {
-                Some(0.5 * (a + b))
+            Opening::Ellipse { a, b }
+                if a != b && (codend.mesh != MeshType::Diamond || flat(a, b)) =>
+            {
+                Some((a * b).sqrt())
             }
+            Opening::FourKnots { a, b } if flat(a, b) => Some(0.5 * (a + b)),
             _ => None,
         }
     }

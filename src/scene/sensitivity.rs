@@ -194,8 +194,8 @@ impl Scene {
             .unwrap_or(0);
         let mut total = ShapeChange::zero(rows);
         for (j, column) in shapes.iter().enumerate() {
-            if let (true, Some(column)) = (d[j] != 0.0, column) {
-                total.add_scaled(d[j], column);
+            if d[j] != 0.0 {
+                total.add_scaled(d[j], column.as_ref().expect("computed above"));
             }
         }
         Ok(total)

@@ -12,21 +12,22 @@ use super::{Inputs, Progress, Scene, SceneError, SolveReport};
 use nalgebra::{Unit, Vector3};
 use std::time::Instant;
 
-/// The turn's fractions of the way (0, 1] from `from` to `to` (flow vectors, m/s), or `None`
-/// where the turn is at most one turn step, a flow is zero, or the two are opposite (no
-/// great circle between them; a reversal is the opening mirror's, `opening_mirror.rs`).
-fn turn_fractions(from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Vec<f64>> {
+/// The flows of the turns from `from` to `to` (m/s), each with its fraction of the way (0, 1]
+/// (the speed in proportion; the caller takes `to` itself for the last), or `None` where the turn is at most one
+/// turn step, a flow is zero, or the two are opposite (no great circle between them; a
+/// reversal is the opening mirror's, `opening_mirror.rs`).
+fn turn_path(from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Vec<(f64, Vector3<f64>)>> {
     let (d0, d1) = (Unit::try_new(*from, 1e-12)?, Unit::try_new(*to, 1e-12)?);
     let turn = d0.angle(&d1);
     if !(turn > TURN_STEP) {
         return None;
     }
     d0.try_slerp(&d1, 0.5, 1e-9)?;
-    let mut fractions = Vec::new();
+    let (s0, s1) = (from.norm(), to.norm());
+    let mut path = Vec::new();
     let mut t = 0.0_f64;
     while t < 1.0 {
-        let here = d0.slerp(&d1, t);
-        let off_axis = here.x.clamp(-1.0, 1.0).acos();
+        let off_axis = d0.slerp(&d1, t).x.clamp(-1.0, 1.0).acos();
         let step = if off_axis >= FINE_FROM - 1e-9 {
             FINE_STEP
         } else {
@@ -34,9 +35,9 @@ fn turn_fractions(from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Vec<f64>> {
             TURN_STEP.min((FINE_FROM - off_axis).max(FINE_STEP))
         };
         t = (t + step / turn).min(1.0);
-        fractions.push(t);
+        path.push((t, d0.slerp(&d1, t).into_inner() * (s0 + (s1 - s0) * t)));
     }
-    Some(fractions)
+    Some(path)
 }
 
 impl Scene {
@@ -53,25 +54,21 @@ impl Scene {
             return None;
         }
         let from = self.state.inputs;
-        let fractions = turn_fractions(&from.flow, &target.flow)?;
-        let (d0, d1) = (
-            Unit::new_normalize(from.flow),
-            Unit::new_normalize(target.flow),
-        );
-        let (s0, s1) = (from.flow.norm(), target.flow.norm());
+        let path = turn_path(&from.flow, &target.flow)?;
         let from_at = self.history.last_at().unwrap_or(at);
         let start = Instant::now();
         let saved = self.state.clone();
         let mut total: Option<SolveReport> = None;
-        for &t in &fractions {
-            let mut inputs = if t < 1.0 {
-                from.lerp(&target, t)
+        for (t, flow) in path {
+            // The last turn at the target exactly (a lerp at 1 may round off it).
+            let inputs = if t < 1.0 {
+                Inputs {
+                    flow,
+                    ..from.lerp(&target, t)
+                }
             } else {
                 target
             };
-            if t < 1.0 {
-                inputs.flow = d0.slerp(&d1, t).into_inner() * (s0 + (s1 - s0) * t);
-            }
             let step_at = from_at + (at - from_at) * t;
             match self.equilibrate(inputs, step_at, progress, start) {
                 Ok(report) => {
