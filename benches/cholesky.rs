@@ -12,7 +12,7 @@
 use codend::model::{LoadModel, SlackStiffness, TotalEnergy};
 use codend::net::{CodendSpec, Mirror, Opening};
 use codend::scene::{NetSource, Scene, SceneConfig};
-use codend::solver::{SparseCholesky, Variant};
+use codend::solver::{Precision, SparseCholesky, Variant};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -60,10 +60,10 @@ fn main() {
     .unwrap();
     writeln!(
         md,
-        "| variant | symbolic ms | numeric ms | solve ms | factor entries | supernodal |"
+        "| variant | symbolic ms | numeric ms | solve ms | faer's solve ms | factor entries | supernodal |"
     )
     .unwrap();
-    writeln!(md, "|---|---|---|---|---|---|").unwrap();
+    writeln!(md, "|---|---|---|---|---|---|---|").unwrap();
     for (name, block) in [
         ("faer, AMD on unknowns", 1),
         ("faer, AMD on node blocks", 3),
@@ -71,6 +71,7 @@ fn main() {
         let mut symbolic = Vec::new();
         let mut numeric = Vec::new();
         let mut solve = Vec::new();
+        let mut faer_solve = Vec::new();
         let mut last = None;
         for _ in 0..repeats {
             let t = Instant::now();
@@ -86,15 +87,20 @@ fn main() {
             let t = Instant::now();
             chol.solve_in_place(&mut rhs);
             solve.push(t.elapsed().as_secs_f64() * 1e3);
+            let mut rhs = rhs0.clone();
+            let t = Instant::now();
+            chol.solve_columns_by_faer(&mut rhs, 1);
+            faer_solve.push(t.elapsed().as_secs_f64() * 1e3);
             last = Some(chol);
         }
         let chol = last.expect("ran");
         writeln!(
             md,
-            "| {name} | {:.1} | {:.1} | {:.2} | {} | {} |",
+            "| {name} | {:.1} | {:.1} | {:.2} | {:.2} | {} | {} |",
             median(symbolic),
             median(numeric),
             median(solve),
+            median(faer_solve),
             chol.factor_entries(),
             chol.is_supernodal()
         )
@@ -116,9 +122,11 @@ fn variants(md: &mut String, repeats: usize) {
          Each net at its equilibrium on the 0.8 m circle (the 20×10 net on a 0.4 m one) at \
          1 m/s under the paper's loads; its Hessian whole, folded on the mirror in z = 0 \
          (half) and on both mirrors (quarter). Numeric factorisation and one solve, medians \
-         of {repeats}; `auto` is faer's own choice (by flops per factor entry).\n\n\
-         | net | reduction | unknowns | auto picks | supernodal numeric ms | simplicial numeric ms | supernodal solve ms | simplicial solve ms |\n\
-         |---|---|---|---|---|---|---|---|"
+         of {repeats}; `auto` is faer's own choice (by flops per factor entry). The supernodal \
+         solve is codend's own (`supernodal_solve.rs`), faer's beside it; f32: the factor in \
+         single precision, as the corrector keeps it.\n\n\
+         | net | reduction | unknowns | auto picks | supernodal numeric ms | simplicial numeric ms | supernodal solve ms | faer's supernodal solve ms | f32 solve ms | faer's f32 solve ms | simplicial solve ms |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|"
     )
     .unwrap();
     let nets = [
@@ -188,10 +196,16 @@ fn variants(md: &mut String, repeats: usize) {
             } else {
                 "simplicial"
             };
+            // (numeric, codend's solve, faer's solve) of each variant and precision.
             let mut times = Vec::new();
-            for variant in [Variant::Supernodal, Variant::Simplicial] {
+            for (variant, precision) in [
+                (Variant::Supernodal, Precision::Double),
+                (Variant::Supernodal, Precision::Single),
+                (Variant::Simplicial, Precision::Double),
+            ] {
                 let mut chol = analyse(variant);
-                let (mut numeric, mut solve) = (Vec::new(), Vec::new());
+                chol.set_precision(precision);
+                let (mut numeric, mut solve, mut faer) = (Vec::new(), Vec::new(), Vec::new());
                 for _ in 0..repeats {
                     let t = Instant::now();
                     chol.factorise(&values)
@@ -201,13 +215,25 @@ fn variants(md: &mut String, repeats: usize) {
                     let t = Instant::now();
                     chol.solve_in_place(&mut rhs);
                     solve.push(t.elapsed().as_secs_f64() * 1e3);
+                    let mut rhs = vec![1.0; pattern.dim];
+                    let t = Instant::now();
+                    chol.solve_columns_by_faer(&mut rhs, 1);
+                    faer.push(t.elapsed().as_secs_f64() * 1e3);
                 }
-                times.push((median(numeric), median(solve)));
+                times.push((median(numeric), median(solve), median(faer)));
             }
+            let [double, single, simplicial] = [times[0], times[1], times[2]];
             writeln!(
                 md,
-                "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.3} | {:.3} |",
-                pattern.dim, times[0].0, times[1].0, times[0].1, times[1].1
+                "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                pattern.dim,
+                double.0,
+                simplicial.0,
+                double.1,
+                double.2,
+                single.1,
+                single.2,
+                simplicial.1
             )
             .unwrap();
         }

@@ -2,7 +2,11 @@
 //! factorisation with an AMD ordering: the symbolic analysis is done once per pattern; each
 //! numeric factorisation and solve reuses the preallocated factor storage and workspace, so
 //! the Newton loop does not allocate. Runs sequentially: inside an FMU the host owns the threads.
+//! A supernodal factor is solved by codend's own triangular solves (`supernodal_solve.rs`:
+//! ~0.6× the time of faer's on the paper net's half, where faer's per-supernode dispatch
+//! dominates), a simplicial one by faer.
 
+use super::supernodal_solve::{SolveBuffers, SolvePlan};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
@@ -81,17 +85,22 @@ pub struct SparseCholesky {
     /// Size of `workspace`, bytes.
     workspace_bytes: usize,
     factorised: bool,
+    /// The supernodal solve's own plan (`supernodal_solve.rs`), for a supernodal factor; a
+    /// simplicial one is solved by faer.
+    plan: Option<SolvePlan>,
 }
 
 /// The numeric factor, in double precision, or in single precision with its conversion
 /// buffers (a preconditioner: half the memory traffic of a solve, ~1e-4 relative error the
 /// Krylov method around it removes).
 enum Factor {
-    Double(Vec<f64>),
+    Double(Vec<f64>, SolveBuffers<f64>),
     Single {
         factor: Vec<f32>,
         matrix: Vec<f32>,
+        /// faer's solve's single-precision right-hand sides.
         rhs: Vec<f32>,
+        buffers: SolveBuffers<f32>,
     },
 }
 
@@ -202,7 +211,14 @@ impl SparseCholesky {
                 allowed_bytes,
             });
         }
-        let factor = Factor::Double(vec![0.0; symbolic.len_val()]);
+        let plan = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => SolvePlan::new(s),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
+        let factor = Factor::Double(
+            vec![0.0; symbolic.len_val()],
+            SolveBuffers::new(plan.as_ref(), dim, MAX_COLUMNS),
+        );
         Ok(SparseCholesky {
             dim,
             col_ptr: col_ptr.to_vec(),
@@ -213,6 +229,7 @@ impl SparseCholesky {
             workspace: MemBuffer::new(req),
             workspace_bytes: req.size_bytes(),
             factorised: false,
+            plan,
         })
     }
 
@@ -227,9 +244,17 @@ impl SparseCholesky {
     ) -> usize {
         let indices = match symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr().len() + s.row_idx().len() + dim,
-            // Supernode bounds and pointers, the row structure and its row-major transpose.
+            // Supernode bounds and pointers, the row structure and its row-major transpose;
+            // then the supernodal solve's plan (half-width rows, four words a supernode) and
+            // its buffers.
             SymbolicCholeskyRaw::Supernodal(s) => {
-                4 * (s.n_supernodes() + 1) + 2 * s.row_idx().len() + dim + 1
+                4 * (s.n_supernodes() + 1)
+                    + 2 * s.row_idx().len()
+                    + dim
+                    + 1
+                    + s.row_idx().len().div_ceil(2)
+                    + 4 * s.n_supernodes()
+                    + SolveBuffers::<f64>::bound_bytes(dim, MAX_COLUMNS) / 8
             }
         };
         // Permutation both ways, the pattern copy and the diagonal positions.
@@ -251,11 +276,12 @@ impl SparseCholesky {
             &self.row_idx,
         );
         match &self.factor {
-            Factor::Double(_) => double,
+            Factor::Double(..) => double,
             Factor::Single {
                 factor,
                 matrix,
                 rhs,
+                ..
             } => double
                 .saturating_sub(factor.len() * std::mem::size_of::<f32>())
                 .saturating_add((matrix.len() + rhs.len()) * std::mem::size_of::<f32>()),
@@ -271,11 +297,15 @@ impl SparseCholesky {
     pub fn set_precision(&mut self, precision: Precision) {
         let len = self.symbolic.len_val();
         self.factor = match precision {
-            Precision::Double => Factor::Double(vec![0.0; len]),
+            Precision::Double => Factor::Double(
+                vec![0.0; len],
+                SolveBuffers::new(self.plan.as_ref(), self.dim, MAX_COLUMNS),
+            ),
             Precision::Single => Factor::Single {
                 factor: vec![0.0; len],
                 matrix: vec![0.0; self.row_idx.len()],
                 rhs: vec![0.0; self.dim * MAX_COLUMNS],
+                buffers: SolveBuffers::new(self.plan.as_ref(), self.dim, MAX_COLUMNS),
             },
         };
         self.factorised = false;
@@ -318,7 +348,7 @@ impl SparseCholesky {
         );
         let stack = MemStack::new(&mut self.workspace);
         let ok = match &mut self.factor {
-            Factor::Double(factor) => self
+            Factor::Double(factor, _) => self
                 .symbolic
                 .factorize_numeric_llt(
                     factor,
@@ -350,6 +380,14 @@ impl SparseCholesky {
         if !ok {
             return Err(CholeskyError::NotPositiveDefinite);
         }
+        if let Some(plan) = &self.plan {
+            match &mut self.factor {
+                Factor::Double(factor, buffers) => buffers.factorised(plan, factor),
+                Factor::Single {
+                    factor, buffers, ..
+                } => buffers.factorised(plan, factor),
+            }
+        }
         self.factorised = true;
         Ok(())
     }
@@ -377,9 +415,28 @@ impl SparseCholesky {
             rhs.len(),
             self.dim
         );
+        if let (Some(plan), Some(perm)) = (&self.plan, self.symbolic.perm()) {
+            match &mut self.factor {
+                Factor::Double(factor, buffers) => {
+                    buffers.solve(plan, factor, perm.arrays(), rhs, columns)
+                }
+                Factor::Single {
+                    factor, buffers, ..
+                } => buffers.solve(plan, factor, perm.arrays(), rhs, columns),
+            }
+            return;
+        }
+        self.solve_columns_by_faer(rhs, columns);
+    }
+
+    /// As [`SparseCholesky::solve_columns_in_place`], by faer's own solve (what a supernodal
+    /// factor's solve is measured and checked against; a simplicial one always takes it).
+    pub fn solve_columns_by_faer(&mut self, rhs: &mut [f64], columns: usize) {
+        assert!(self.factorised, "solve without a factorisation");
+        assert!((1..=MAX_COLUMNS).contains(&columns) && rhs.len() == self.dim * columns);
         let stack = MemStack::new(&mut self.workspace);
         match &mut self.factor {
-            Factor::Double(factor) => LltRef::<'_, usize, f64>::new(&self.symbolic, factor)
+            Factor::Double(factor, _) => LltRef::<'_, usize, f64>::new(&self.symbolic, factor)
                 .solve_in_place_with_conj(
                     Conj::No,
                     MatMut::from_column_major_slice_mut(rhs, self.dim, columns),
@@ -466,91 +523,5 @@ fn block_ordering(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn solves_a_tridiagonal_system() {
-        let n = 50;
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            row_idx.push(j);
-            values.push(4.0);
-            if j + 1 < n {
-                row_idx.push(j + 1);
-                values.push(-1.0);
-            }
-            col_ptr.push(row_idx.len());
-        }
-        let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
-        chol.factorise(&values).unwrap();
-        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-        let mut b: Vec<f64> = (0..n)
-            .map(|i| {
-                4.0 * x[i]
-                    - if i > 0 { x[i - 1] } else { 0.0 }
-                    - if i + 1 < n { x[i + 1] } else { 0.0 }
-            })
-            .collect();
-        chol.solve_in_place(&mut b);
-        for i in 0..n {
-            // well-conditioned (κ ≤ 3): error at rounding level
-            assert!((b[i] - x[i]).abs() < 1e-13, "{i}");
-        }
-        values[0] = -1.0;
-        assert_eq!(
-            chol.factorise(&values),
-            Err(CholeskyError::NotPositiveDefinite)
-        );
-    }
-
-    /// Several right-hand sides in one pass give each column what it gets alone (to rounding),
-    /// in double and in single precision.
-    #[test]
-    fn solves_several_columns_as_each_alone() {
-        let n = 30;
-        let mut col_ptr = vec![0];
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        for j in 0..n {
-            row_idx.push(j);
-            values.push(3.0 + (j as f64).cos());
-            if j + 1 < n {
-                row_idx.push(j + 1);
-                values.push(-1.0);
-            }
-            col_ptr.push(row_idx.len());
-        }
-        for precision in [Precision::Double, Precision::Single] {
-            let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
-            chol.set_precision(precision);
-            chol.factorise(&values).unwrap();
-            let columns = MAX_COLUMNS;
-            let b: Vec<f64> = (0..n * columns)
-                .map(|k| ((k * 7 + 3) as f64).sin())
-                .collect();
-            let mut together = b.clone();
-            chol.solve_columns_in_place(&mut together, columns);
-            for (j, column) in b.chunks(n).enumerate() {
-                let mut alone = column.to_vec();
-                chol.solve_in_place(&mut alone);
-                // The supernodal solve blocks several columns differently from one (the same
-                // sums in another order): equal to the rounding of the factor's precision in a
-                // solve this well conditioned (κ ≤ 3), ε·n with a margin.
-                let bound = match precision {
-                    Precision::Double => 1e-14,
-                    Precision::Single => 1e-6,
-                };
-                let scale = alone.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-                for (i, (a, b)) in together[j * n..(j + 1) * n].iter().zip(&alone).enumerate() {
-                    assert!(
-                        (a - b).abs() <= bound * scale,
-                        "{precision:?} column {j} row {i}: {a} against {b}"
-                    );
-                }
-            }
-        }
-    }
-}
+#[path = "cholesky_tests.rs"]
+mod tests;

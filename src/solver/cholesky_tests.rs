@@ -1,0 +1,189 @@
+//! Tests of `cholesky.rs`.
+
+use super::*;
+
+#[test]
+fn solves_a_tridiagonal_system() {
+    let n = 50;
+    let mut col_ptr = vec![0];
+    let mut row_idx = Vec::new();
+    let mut values = Vec::new();
+    for j in 0..n {
+        row_idx.push(j);
+        values.push(4.0);
+        if j + 1 < n {
+            row_idx.push(j + 1);
+            values.push(-1.0);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
+    chol.factorise(&values).unwrap();
+    let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let mut b: Vec<f64> = (0..n)
+        .map(|i| {
+            4.0 * x[i] - if i > 0 { x[i - 1] } else { 0.0 } - if i + 1 < n { x[i + 1] } else { 0.0 }
+        })
+        .collect();
+    chol.solve_in_place(&mut b);
+    for i in 0..n {
+        // well-conditioned (κ ≤ 3): error at rounding level
+        assert!((b[i] - x[i]).abs() < 1e-13, "{i}");
+    }
+    values[0] = -1.0;
+    assert_eq!(
+        chol.factorise(&values),
+        Err(CholeskyError::NotPositiveDefinite)
+    );
+}
+
+/// Several right-hand sides in one pass give each column what it gets alone (to rounding),
+/// in double and in single precision.
+#[test]
+fn solves_several_columns_as_each_alone() {
+    let n = 30;
+    let mut col_ptr = vec![0];
+    let mut row_idx = Vec::new();
+    let mut values = Vec::new();
+    for j in 0..n {
+        row_idx.push(j);
+        values.push(3.0 + (j as f64).cos());
+        if j + 1 < n {
+            row_idx.push(j + 1);
+            values.push(-1.0);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    for precision in [Precision::Double, Precision::Single] {
+        let mut chol = SparseCholesky::new(n, &col_ptr, &row_idx).unwrap();
+        chol.set_precision(precision);
+        chol.factorise(&values).unwrap();
+        let columns = MAX_COLUMNS;
+        let b: Vec<f64> = (0..n * columns)
+            .map(|k| ((k * 7 + 3) as f64).sin())
+            .collect();
+        let mut together = b.clone();
+        chol.solve_columns_in_place(&mut together, columns);
+        for (j, column) in b.chunks(n).enumerate() {
+            let mut alone = column.to_vec();
+            chol.solve_in_place(&mut alone);
+            // The supernodal solve blocks several columns differently from one (the same
+            // sums in another order): equal to the rounding of the factor's precision in a
+            // solve this well conditioned (κ ≤ 3), ε·n with a margin.
+            let bound = match precision {
+                Precision::Double => 1e-14,
+                Precision::Single => 1e-6,
+            };
+            let scale = alone.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            for (i, (a, b)) in together[j * n..(j + 1) * n].iter().zip(&alone).enumerate() {
+                assert!(
+                    (a - b).abs() <= bound * scale,
+                    "{precision:?} column {j} row {i}: {a} against {b}"
+                );
+            }
+        }
+    }
+}
+
+/// A net-like matrix: `side × side` nodes of 3 unknowns on a grid, each coupled to its four
+/// neighbours by a 3×3 block; strictly diagonally dominant (κ below ~10), so a solve's error
+/// is a few ε of its factor's precision. Lower-triangle CSC pattern and values.
+fn grid_of_blocks(side: usize) -> (usize, Vec<usize>, Vec<usize>, Vec<f64>) {
+    let nodes = side * side;
+    let dim = 3 * nodes;
+    let neighbour = |a: usize, b: usize| {
+        let (ra, ca, rb, cb) = (a / side, a % side, b / side, b % side);
+        ra.abs_diff(rb) + ca.abs_diff(cb) == 1
+    };
+    let (mut col_ptr, mut row_idx, mut values) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..dim {
+        let (nj, dj) = (j / 3, j % 3);
+        for i in j..dim {
+            let (ni, di) = (i / 3, i % 3);
+            let value = if ni == nj {
+                if di == dj {
+                    20.0 + (j as f64).sin()
+                } else {
+                    0.5
+                }
+            } else if neighbour(ni, nj) {
+                -1.0 + 0.1 * ((di + 2 * dj) as f64)
+            } else {
+                continue;
+            };
+            row_idx.push(i);
+            values.push(value);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    (dim, col_ptr, row_idx, values)
+}
+
+/// `A x` for the lower-triangle CSC values of a symmetric `A`.
+fn symmetric_product(col_ptr: &[usize], row_idx: &[usize], values: &[f64], x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    for j in 0..x.len() {
+        for k in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[k];
+            y[i] += values[k] * x[j];
+            if i != j {
+                y[j] += values[k] * x[i];
+            }
+        }
+    }
+    y
+}
+
+/// codend's own supernodal solve (`supernodal_solve.rs`) recovers a known solution, for one and
+/// for several right-hand sides, in both precisions, and agrees with faer's solve on the same
+/// factor.
+#[test]
+fn the_supernodal_solve_recovers_a_known_solution_and_agrees_with_faer() {
+    let (dim, col_ptr, row_idx, values) = grid_of_blocks(12);
+    for precision in [Precision::Double, Precision::Single] {
+        let mut chol = SparseCholesky::with_variant(
+            dim,
+            &col_ptr,
+            &row_idx,
+            3,
+            usize::MAX,
+            Variant::Supernodal,
+        )
+        .unwrap();
+        chol.set_precision(precision);
+        assert!(chol.is_supernodal() && chol.plan.is_some());
+        chol.factorise(&values).unwrap();
+        // κ < 10 (diagonal dominance: Gershgorin bounds the spectrum in [20 − 1 − 4·1.3, 21 +
+        // 1 + 4·1.3]): errors are ~10 ε, bounded with a margin.
+        let bound = match precision {
+            Precision::Double => 1e-13,
+            Precision::Single => 1e-5,
+        };
+        for columns in [1, 4] {
+            let x: Vec<f64> = (0..dim * columns)
+                .map(|k| ((k * 13 + 5) as f64).cos())
+                .collect();
+            let mut b: Vec<f64> = x
+                .chunks(dim)
+                .flat_map(|c| symmetric_product(&col_ptr, &row_idx, &values, c))
+                .collect();
+            let original = b.clone();
+            chol.solve_columns_in_place(&mut b, columns);
+            for (k, (got, want)) in b.iter().zip(&x).enumerate() {
+                assert!(
+                    (got - want).abs() <= bound,
+                    "{precision:?} {columns} columns, {k}: {got} vs {want}"
+                );
+            }
+            // faer's own supernodal solve on the same factor.
+            let mut theirs = original;
+            chol.solve_columns_by_faer(&mut theirs, columns);
+            for (k, (ours, faer)) in b.iter().zip(&theirs).enumerate() {
+                assert!(
+                    (ours - faer).abs() <= bound,
+                    "{precision:?} {columns} columns, {k}: {ours} vs faer {faer}"
+                );
+            }
+        }
+    }
+}

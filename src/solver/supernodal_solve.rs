@@ -1,0 +1,416 @@
+//! The triangular-solve pair `L Lᵀ x = b` on faer's supernodal factor, written for the sizes
+//! of a net's Hessian: thousands of supernodes of a few to a few dozen columns each.
+//!
+//! faer's own solve dispatches a dense triangular solve and a matrix product per supernode,
+//! whose fixed cost dominates at these sizes (the single-precision solve on the paper net's
+//! half took as long as the double one: not memory-bound). Here each supernode is two plain
+//! loops over its column-major block — the diagonal triangle, then the rows below it through
+//! a gathered buffer — and the factor is read once per pass for all right-hand sides.
+//!
+//! The layout is faer 0.24's (`SymbolicSupernodalCholesky`): supernode `s` holds columns
+//! `begin[s]..begin[s+1]` as one column-major block of `ncols + pattern.len()` rows starting at
+//! `col_ptr_for_val[s]`, the diagonal triangle on top and the rows of `pattern` (global
+//! indices, not those of the diagonal block) below.
+
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use std::ops::{Add, Mul, Sub};
+
+/// The scalar of a factor: f32 (a preconditioner) or f64.
+pub trait FactorScalar:
+    Copy + Default + Add<Output = Self> + Mul<Output = Self> + Sub<Output = Self>
+{
+    fn from_f64(v: f64) -> Self;
+    fn to_f64(self) -> f64;
+}
+
+impl FactorScalar for f32 {
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+impl FactorScalar for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+/// One supernode: its first column, width, where its block starts among the values, and its
+/// rows below the diagonal block (a range of [`SolvePlan::rows`]).
+#[derive(Clone, Copy, Debug)]
+struct Supernode {
+    start: u32,
+    ncols: u32,
+    values: usize,
+    rows_start: u32,
+    rows_len: u32,
+}
+
+/// What a solve in one precision keeps: the right-hand sides in the factor's order, the
+/// gather scratch, and the factor's inverse diagonal (set by each factorisation). Empty
+/// without a plan.
+#[derive(Clone, Debug, Default)]
+pub struct SolveBuffers<T> {
+    permuted: Vec<T>,
+    scratch: Vec<T>,
+    inverse: Vec<T>,
+}
+
+impl<T: FactorScalar> SolveBuffers<T> {
+    /// Buffers for `columns` right-hand sides of dimension `dim` under `plan`.
+    pub fn new(plan: Option<&SolvePlan>, dim: usize, columns: usize) -> Self {
+        match plan {
+            Some(plan) => SolveBuffers {
+                permuted: vec![T::default(); dim * columns],
+                scratch: vec![T::default(); plan.scratch_len(columns)],
+                inverse: vec![T::default(); dim],
+            },
+            None => SolveBuffers::default(),
+        }
+    }
+
+    /// Bytes a plan's buffers take (an upper bound before the plan exists: the scratch is at
+    /// most `dim` rows a column).
+    pub fn bound_bytes(dim: usize, columns: usize) -> usize {
+        (2 * dim * columns + dim) * std::mem::size_of::<T>()
+    }
+
+    /// Records a new factorisation (its inverse diagonal).
+    pub fn factorised(&mut self, plan: &SolvePlan, factor: &[T]) {
+        plan.inverse_diagonal(factor, &mut self.inverse);
+    }
+
+    /// `rhs ← A⁻¹ rhs` for `columns` right-hand sides (column-major): permuted into the
+    /// factor's order (`x_i = b_{fwd_i}`) and precision, solved, and back (`b_i = x_{inv_i}`).
+    pub fn solve(
+        &mut self,
+        plan: &SolvePlan,
+        factor: &[T],
+        (fwd, inv): (&[usize], &[usize]),
+        rhs: &mut [f64],
+        columns: usize,
+    ) {
+        let n = fwd.len();
+        let permuted = &mut self.permuted[..n * columns];
+        for (b, x) in rhs.chunks_exact(n).zip(permuted.chunks_exact_mut(n)) {
+            for (xi, &f) in x.iter_mut().zip(fwd) {
+                *xi = T::from_f64(b[f]);
+            }
+        }
+        plan.solve(factor, &self.inverse, permuted, columns, &mut self.scratch);
+        for (b, x) in rhs.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
+            for (bi, &i) in b.iter_mut().zip(inv) {
+                *bi = x[i].to_f64();
+            }
+        }
+    }
+}
+
+/// What a solve reads of one supernode: its first column and width, its block's leading
+/// dimension (`w` + rows below), the block, its rows below, its inverse diagonal.
+struct View<'a, T> {
+    start: usize,
+    w: usize,
+    ld: usize,
+    block: &'a [T],
+    rows: &'a [u32],
+    inv: &'a [T],
+}
+
+impl<'a, T> View<'a, T> {
+    #[inline(always)]
+    fn parts(self) -> (usize, usize, usize, &'a [T], &'a [u32], &'a [T]) {
+        (self.start, self.w, self.ld, self.block, self.rows, self.inv)
+    }
+}
+
+impl Supernode {
+    #[inline(always)]
+    fn view<'a, T>(&self, rows: &'a [u32], factor: &'a [T], inverse: &'a [T]) -> View<'a, T> {
+        let (start, w, m) = (
+            self.start as usize,
+            self.ncols as usize,
+            self.rows_len as usize,
+        );
+        let ld = w + m;
+        View {
+            start,
+            w,
+            ld,
+            block: &factor[self.values..self.values + ld * w],
+            rows: &rows[self.rows_start as usize..self.rows_start as usize + m],
+            inv: &inverse[start..start + w],
+        }
+    }
+}
+
+/// The supernodes' structure in the compact form the solves read.
+#[derive(Clone, Debug, Default)]
+pub struct SolvePlan {
+    supernodes: Vec<Supernode>,
+    rows: Vec<u32>,
+    /// Largest count of rows below a diagonal block (the gather buffer's size per column).
+    widest: usize,
+}
+
+impl SolvePlan {
+    /// The plan of a supernodal symbolic factorisation, or `None` where an index does not
+    /// fit in 32 bits (no net the memory limit admits comes near).
+    pub fn new(symbolic: &SymbolicSupernodalCholesky<usize>) -> Option<Self> {
+        let n = symbolic.n_supernodes();
+        let begin = symbolic.supernode_begin();
+        let end = symbolic.supernode_end();
+        let values = symbolic.col_ptr_for_val();
+        let mut plan = SolvePlan {
+            supernodes: Vec::with_capacity(n),
+            rows: Vec::new(),
+            widest: 0,
+        };
+        for s in 0..n {
+            let pattern = symbolic.supernode(s).pattern();
+            let rows_start = u32::try_from(plan.rows.len()).ok()?;
+            for &i in pattern {
+                plan.rows.push(u32::try_from(i).ok()?);
+            }
+            plan.widest = plan.widest.max(pattern.len());
+            plan.supernodes.push(Supernode {
+                start: u32::try_from(begin[s]).ok()?,
+                ncols: u32::try_from(end[s] - begin[s]).ok()?,
+                values: values[s],
+                rows_start,
+                rows_len: u32::try_from(pattern.len()).ok()?,
+            });
+        }
+        Some(plan)
+    }
+
+    /// Scratch values a solve of `columns` right-hand sides needs.
+    pub fn scratch_len(&self, columns: usize) -> usize {
+        self.widest * columns
+    }
+
+    /// `inverse[i] = 1 / L_ii` of a factor: what the solves multiply by (a division's
+    /// latency would otherwise sit on the triangle's chain). `inverse` has `n` values.
+    pub fn inverse_diagonal<T: FactorScalar>(&self, factor: &[T], inverse: &mut [T]) {
+        for s in &self.supernodes {
+            let (start, w) = (s.start as usize, s.ncols as usize);
+            let ld = w + s.rows_len as usize;
+            for j in 0..w {
+                inverse[start + j] = T::from_f64(1.0 / factor[s.values + j * ld + j].to_f64());
+            }
+        }
+    }
+
+    /// Solves `L Lᵀ X = B` in place: `x` holds `columns` right-hand sides of `n` values each,
+    /// column-major, already in the factor's (permuted) order; `factor` is the supernodal
+    /// values and `inverse` its [`SolvePlan::inverse_diagonal`]; `scratch` has at least
+    /// [`SolvePlan::scratch_len`] values. Runs with the widest vector instructions the
+    /// processor has (pulp's runtime dispatch, as faer's own kernels).
+    pub fn solve<T: FactorScalar>(
+        &self,
+        factor: &[T],
+        inverse: &[T],
+        x: &mut [T],
+        columns: usize,
+        scratch: &mut [T],
+    ) {
+        pulp::Arch::new().dispatch(Solve {
+            plan: self,
+            factor,
+            inverse,
+            x,
+            columns,
+            scratch,
+        })
+    }
+}
+
+/// The arguments of a solve, for pulp's dispatch.
+struct Solve<'a, T> {
+    plan: &'a SolvePlan,
+    factor: &'a [T],
+    inverse: &'a [T],
+    x: &'a mut [T],
+    columns: usize,
+    scratch: &'a mut [T],
+}
+
+impl<T: FactorScalar> pulp::WithSimd for Solve<'_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Solve {
+            plan,
+            factor,
+            inverse,
+            x,
+            columns,
+            scratch,
+        } = self;
+        debug_assert!(
+            x.len() == inverse.len() * columns && scratch.len() >= plan.scratch_len(columns)
+        );
+        // Forward: L y = b, supernode by supernode; then backward: Lᵀ x = y, in reverse.
+        for s in &plan.supernodes {
+            forward(s.view(&plan.rows, factor, inverse), x, columns, scratch);
+        }
+        for s in plan.supernodes.iter().rev() {
+            backward(s.view(&plan.rows, factor, inverse), x, columns, scratch);
+        }
+    }
+}
+
+/// The forward substitution of one supernode, for every column.
+#[inline(always)]
+fn forward<T: FactorScalar>(v: View<'_, T>, x: &mut [T], columns: usize, scratch: &mut [T]) {
+    let (start, w, ld, block, rows, inv) = v.parts();
+    let (n, m) = (x.len() / columns, rows.len());
+    for c in 0..columns {
+        let xc = &mut x[c * n..(c + 1) * n];
+        let top = &mut xc[start..start + w];
+        for j in 0..w {
+            let col = &block[j * ld..j * ld + w];
+            let xj = top[j] * inv[j];
+            top[j] = xj;
+            for (t, &l) in top[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                *t = *t - l * xj;
+            }
+        }
+        let below = &mut scratch[c * m..(c + 1) * m];
+        below_product(block, ld, w, top, below);
+        for (&i, &b) in rows.iter().zip(below.iter()) {
+            let xi = &mut xc[i as usize];
+            *xi = *xi - b;
+        }
+    }
+}
+
+/// The back substitution of one supernode, for every column.
+#[inline(always)]
+fn backward<T: FactorScalar>(v: View<'_, T>, x: &mut [T], columns: usize, scratch: &mut [T]) {
+    let (start, w, ld, block, rows, inv) = v.parts();
+    let (n, m) = (x.len() / columns, rows.len());
+    for c in 0..columns {
+        let xc = &mut x[c * n..(c + 1) * n];
+        let gathered = &mut scratch[c * m..(c + 1) * m];
+        for (g, &i) in gathered.iter_mut().zip(rows) {
+            *g = xc[i as usize];
+        }
+        let top = &mut xc[start..start + w];
+        below_transpose_product(block, ld, w, gathered, top);
+        for j in (0..w).rev() {
+            let col = &block[j * ld..j * ld + w];
+            let sum = dot(&col[j + 1..], &top[j + 1..]);
+            top[j] = (top[j] - sum) * inv[j];
+        }
+    }
+}
+
+/// `below = B top`, B the rows under the diagonal block (column `j` at `block[j·ld + w..]`),
+/// four columns at a time (one pass over `below` for four of them).
+#[inline(always)]
+fn below_product<T: FactorScalar>(block: &[T], ld: usize, w: usize, top: &[T], below: &mut [T]) {
+    let m = below.len();
+    below.iter_mut().for_each(|v| *v = T::default());
+    let col = |j: usize| &block[j * ld + w..j * ld + w + m];
+    let mut j = 0;
+    while j + 4 <= w {
+        let (c0, c1, c2, c3) = (col(j), col(j + 1), col(j + 2), col(j + 3));
+        let (t0, t1, t2, t3) = (top[j], top[j + 1], top[j + 2], top[j + 3]);
+        for ((((b, &a0), &a1), &a2), &a3) in below.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *b = *b + ((a0 * t0 + a1 * t1) + (a2 * t2 + a3 * t3));
+        }
+        j += 4;
+    }
+    while j < w {
+        let (c0, t0) = (col(j), top[j]);
+        for (b, &a0) in below.iter_mut().zip(c0) {
+            *b = *b + a0 * t0;
+        }
+        j += 1;
+    }
+}
+
+/// `top −= Bᵀ gathered` (B as in [`below_product`]), four columns' dot products at a time
+/// (one pass over `gathered` for four of them).
+#[inline(always)]
+fn below_transpose_product<T: FactorScalar>(
+    block: &[T],
+    ld: usize,
+    w: usize,
+    gathered: &[T],
+    top: &mut [T],
+) {
+    let m = gathered.len();
+    let col = |j: usize| &block[j * ld + w..j * ld + w + m];
+    let mut j = 0;
+    while j + 4 <= w {
+        let (c0, c1, c2, c3) = (col(j), col(j + 1), col(j + 2), col(j + 3));
+        let mut acc = [[T::default(); 8]; 4];
+        let whole = m / 8 * 8;
+        for k in (0..whole).step_by(8) {
+            let g = &gathered[k..k + 8];
+            let (a0, a1, a2, a3) = (&c0[k..k + 8], &c1[k..k + 8], &c2[k..k + 8], &c3[k..k + 8]);
+            for l in 0..8 {
+                acc[0][l] = acc[0][l] + a0[l] * g[l];
+                acc[1][l] = acc[1][l] + a1[l] * g[l];
+                acc[2][l] = acc[2][l] + a2[l] * g[l];
+                acc[3][l] = acc[3][l] + a3[l] * g[l];
+            }
+        }
+        let mut sums = acc.map(|a| lanes_sum(&a));
+        for k in whole..m {
+            let g = gathered[k];
+            sums[0] = sums[0] + c0[k] * g;
+            sums[1] = sums[1] + c1[k] * g;
+            sums[2] = sums[2] + c2[k] * g;
+            sums[3] = sums[3] + c3[k] * g;
+        }
+        for (t, s) in top[j..j + 4].iter_mut().zip(sums) {
+            *t = *t - s;
+        }
+        j += 4;
+    }
+    while j < w {
+        top[j] = top[j] - dot(col(j), gathered);
+        j += 1;
+    }
+}
+
+/// The sum of eight partial sums, pairwise.
+#[inline(always)]
+fn lanes_sum<T: FactorScalar>(a: &[T; 8]) -> T {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
+/// `Σ a_i b_i` in eight interleaved partial sums (so the compiler may vectorise the
+/// reduction, which a single running sum forbids it to reorder).
+#[inline(always)]
+fn dot<T: FactorScalar>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::default(); 8];
+    let (a8, a_rest) = a.split_at(a.len() / 8 * 8);
+    let (b8, b_rest) = b.split_at(a8.len());
+    for (ca, cb) in a8.chunks_exact(8).zip(b8.chunks_exact(8)) {
+        for l in 0..8 {
+            acc[l] = acc[l] + ca[l] * cb[l];
+        }
+    }
+    let mut sum = T::default();
+    for (&x, &y) in a_rest.iter().zip(b_rest) {
+        sum = sum + x * y;
+    }
+    let quads = [
+        acc[0] + acc[4],
+        acc[1] + acc[5],
+        acc[2] + acc[6],
+        acc[3] + acc[7],
+    ];
+    sum + ((quads[0] + quads[2]) + (quads[1] + quads[3]))
+}
