@@ -19,17 +19,22 @@ pub struct HessianPattern {
 
 impl HessianPattern {
     /// `out += H v` for the symmetric matrix `H` whose lower triangle has `values` in this
-    /// pattern's order (each off-diagonal entry used for both of its places).
+    /// pattern's order (each off-diagonal entry used for both of its places). Each column's
+    /// diagonal is its first entry (the pattern's contract), so the loop over the rest needs no
+    /// test of the row.
     pub fn add_symmetric_product(&self, values: &[f64], v: &[f64], out: &mut [f64]) {
-        for j in 0..self.dim {
+        assert!(values.len() == self.row_idx.len() && v.len() == self.dim && out.len() == self.dim);
+        for (j, bounds) in self.col_ptr.windows(2).enumerate() {
+            let (start, end) = (bounds[0], bounds[1]);
+            debug_assert_eq!(self.row_idx[start], j, "diagonal first");
             let vj = v[j];
-            let mut sum = 0.0;
-            for k in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[k];
-                out[i] += values[k] * vj;
-                if i != j {
-                    sum += values[k] * v[i];
-                }
+            let mut sum = values[start] * vj;
+            for (&i, &a) in self.row_idx[start + 1..end]
+                .iter()
+                .zip(&values[start + 1..end])
+            {
+                out[i] += a * vj;
+                sum += a * v[i];
             }
             out[j] += sum;
         }
@@ -136,4 +141,37 @@ pub(crate) fn twine_stiffness(
         )
     };
     uu * (axial - sideways) + Matrix3::identity() * sideways
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The product equals the dense symmetric matrix's, entry by entry to rounding.
+    #[test]
+    fn the_symmetric_product_is_the_dense_one() {
+        // Lower triangle of a 4×4 symmetric matrix, diagonal first in each column.
+        let pattern = HessianPattern {
+            dim: 4,
+            col_ptr: vec![0, 3, 5, 6, 7],
+            row_idx: vec![0, 1, 3, 1, 2, 2, 3],
+        };
+        let values = [4.0, -1.0, 0.5, 3.0, -2.0, 5.0, 6.0];
+        let mut dense = [[0.0; 4]; 4];
+        for j in 0..4 {
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                dense[i][j] = values[k];
+                dense[j][i] = values[k];
+            }
+        }
+        let v = [1.0, -2.0, 0.25, 3.0];
+        let mut out = [1.0; 4];
+        pattern.add_symmetric_product(&values, &v, &mut out);
+        for i in 0..4 {
+            let want = 1.0 + (0..4).map(|j| dense[i][j] * v[j]).sum::<f64>();
+            // Sums of four terms of size ≤ 18: rounding below 1e-14.
+            assert!((out[i] - want).abs() < 1e-14, "{i}: {} vs {want}", out[i]);
+        }
+    }
 }
