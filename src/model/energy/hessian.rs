@@ -28,7 +28,11 @@ impl HessianPattern {
             let (start, end) = (bounds[0], bounds[1]);
             debug_assert_eq!(self.row_idx[start], j, "diagonal first");
             let vj = v[j];
-            let mut sum = values[start] * vj;
+            // The diagonal's term first and the others' sum after it: the old loop's order of
+            // additions, kept to the bit (a Morison cold solve at 60° yaw given 5000 iterations
+            // converges or not on that rounding: tests/cold_yaw.rs).
+            out[j] += values[start] * vj;
+            let mut sum = 0.0;
             for (&i, &a) in self.row_idx[start + 1..end]
                 .iter()
                 .zip(&values[start + 1..end])
