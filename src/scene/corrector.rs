@@ -77,8 +77,10 @@ impl WarmStep {
         self.linear.factor.bytes()
     }
 
-    /// Drops the kept factorisation (the next step factorises afresh).
+    /// Drops the kept factorisation and the corrector's record of its age (the next step
+    /// factorises afresh).
     pub fn forget_factorisation(&mut self) {
+        self.corrector.forget();
         self.linear.factor.invalidate();
         self.linear.shift = 0.0;
         self.linear.equilibrium = None;

@@ -43,6 +43,11 @@ pub trait FactoredSystem {
     fn precondition(&mut self, v: &mut [f64]);
 }
 
+/// Calls that renew the kept factorisation before their first solve after one whose first
+/// solve found it aged (`CorrectorParams::renew_first_products`); the call after them tries
+/// the kept factorisation again.
+const RENEW_FIRST_CALLS: usize = 3;
+
 /// Settings of [`Corrector::solve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CorrectorParams {
@@ -65,6 +70,16 @@ pub struct CorrectorParams {
     /// net 10 Hz 39 → 33 ms, Morison 439 → 389 ms, 50×26 Morison 41 → 35 ms; 2 was faster
     /// still on the paper net but slower on the 50×26 net (dead loads 5.8 → 7.1 ms).
     pub stale_products: usize,
+    /// A call whose first solve needs more than this many products with the factorisation
+    /// kept from the call before renews it before the first solve of the next
+    /// `RENEW_FIRST_CALLS` calls (a step along a path ages it as the last one did). Measured in
+    /// instructions (callgrind, BENCHMARKS.md, *Renewing the kept factorisation at the start of
+    /// a step*), the warm steps of the paper net's and the 50×26 net's towing paths, against
+    /// never: 5 gave −3.8 % and −2.8 % under the paper loads at 10 Hz, −5.5 % for the 50×26 net
+    /// under Morison drag, and left the paper net's 100 Hz steps as they were (their aged first
+    /// solves take at most 5 products); 4 gained more at 10 Hz (−4 to −9 %) but cost 8 % at
+    /// 100 Hz; 8 gained less.
+    pub renew_first_products: usize,
     /// Step halvings at most per iteration.
     pub max_halvings: usize,
     /// Regularisation scale of the first linearisation (see [`FactoredSystem::linearise`]);
@@ -84,6 +99,7 @@ impl Default for CorrectorParams {
             max_forcing: 1e-2,
             max_products: 40,
             stale_products: 4,
+            renew_first_products: 5,
             max_halvings: 4,
             initial_regularisation: 0.0,
             deadline: None,
@@ -114,6 +130,10 @@ pub struct Corrector {
     mid_r: Vec<f64>,
     /// The kept factorisation is too old: renew it before the next linear solve.
     stale: bool,
+    /// Calls left that renew the kept factorisation before their first linear solve: set when
+    /// a call's first solve found the factorisation kept from the call before aged (a step
+    /// along a path ages it as much as the last one did).
+    renew_first: usize,
 }
 
 /// The system seen as a Krylov method's linear operator.
@@ -142,12 +162,20 @@ impl Corrector {
             mid: vec![0.0; dim],
             mid_r: vec![0.0; dim],
             stale: false,
+            renew_first: 0,
         }
     }
 
     /// Asks for a new factorisation before the next linear solve.
     pub fn mark_stale(&mut self) {
         self.stale = true;
+    }
+
+    /// Forgets what the earlier calls learnt of the kept factorisation's age (with the
+    /// factorisation itself: the next calls then depend on their inputs alone).
+    pub fn forget(&mut self) {
+        self.stale = false;
+        self.renew_first = 0;
     }
 
     /// Solves from `x` (updated in place to the last accepted point). `progress` is called once
@@ -169,6 +197,10 @@ impl Corrector {
         let mut forcing = params.max_forcing;
         let mut regularisation = params.initial_regularisation;
         let mut iterations = 0;
+        if self.renew_first > 0 {
+            self.renew_first -= 1;
+            self.stale = true;
+        }
         let finish = |termination, iterations, residual, evaluations, work: CorrectorWork| {
             (
                 Report::new(termination, iterations, residual, f64::NAN, evaluations),
@@ -242,6 +274,9 @@ impl Corrector {
             };
             if !fresh && products > params.stale_products {
                 self.stale = true;
+                if iterations == 1 && products > params.renew_first_products {
+                    self.renew_first = RENEW_FIRST_CALLS;
+                }
             }
             // Sufficient decrease of ‖R‖₂ or of the merit φ; φ'(0) = R·δ < 0 for an inexact
             // Newton direction where J's symmetric part is positive definite.
@@ -407,146 +442,5 @@ impl Corrector {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `R_i(x) = x_i³ + 2 x_i − c_i + a (x_{i+1} − x_{i−1})`: symmetric when `a = 0` (the
-    /// gradient of Σ x⁴/4 + x² − c x), not otherwise; the preconditioner is the diagonal of
-    /// the Jacobian at the point of the last refactorisation (a lagged factorisation).
-    struct Cubic {
-        c: Vec<f64>,
-        a: f64,
-        at: Vec<f64>,
-        factor: Option<Vec<f64>>,
-        refactorisations: usize,
-    }
-
-    impl FactoredSystem for Cubic {
-        fn dim(&self) -> usize {
-            self.c.len()
-        }
-        fn residual(&mut self, x: &[f64], r: &mut [f64]) -> Option<f64> {
-            let n = x.len();
-            for i in 0..n {
-                let next = if i + 1 < n { x[i + 1] } else { 0.0 };
-                let prev = if i > 0 { x[i - 1] } else { 0.0 };
-                r[i] = x[i].powi(3) + 2.0 * x[i] - self.c[i] + self.a * (next - prev);
-            }
-            (self.a == 0.0).then(|| {
-                x.iter()
-                    .zip(&self.c)
-                    .map(|(x, c)| x.powi(4) / 4.0 + x * x - c * x)
-                    .sum()
-            })
-        }
-        fn measure(&self, r: &[f64]) -> f64 {
-            r.iter().fold(0.0, |m, v| m.max(v.abs()))
-        }
-        fn symmetric(&self) -> bool {
-            self.a == 0.0
-        }
-        fn linearise(&mut self, x: &[f64], _regularisation: f64) {
-            self.at = x.to_vec();
-        }
-        fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]) {
-            let n = v.len();
-            for i in 0..n {
-                let next = if i + 1 < n { v[i + 1] } else { 0.0 };
-                let prev = if i > 0 { v[i - 1] } else { 0.0 };
-                out[i] = (3.0 * self.at[i] * self.at[i] + 2.0) * v[i] + self.a * (next - prev);
-            }
-        }
-        fn factorised(&self) -> bool {
-            self.factor.is_some()
-        }
-        fn refactorise(&mut self) -> Result<(), String> {
-            self.refactorisations += 1;
-            self.factor = Some(self.at.iter().map(|x| 3.0 * x * x + 2.0).collect());
-            Ok(())
-        }
-        fn precondition(&mut self, v: &mut [f64]) {
-            for (x, d) in v.iter_mut().zip(self.factor.as_ref().expect("factorised")) {
-                *x /= d;
-            }
-        }
-    }
-
-    fn cubic(n: usize, a: f64) -> Cubic {
-        Cubic {
-            c: (0..n).map(|i| 2.0 * (i as f64 * 0.3).sin()).collect(),
-            a,
-            at: vec![0.0; n],
-            factor: None,
-            refactorisations: 0,
-        }
-    }
-
-    fn solves(a: f64) {
-        let n = 30;
-        let mut system = cubic(n, a);
-        let mut x = vec![0.0; n];
-        let params = CorrectorParams {
-            tolerance: 1e-11,
-            max_iterations: 30,
-            ..Default::default()
-        };
-        let (report, work) = Corrector::new(n).solve(&mut system, &mut x, &params, |_| {});
-        assert!(report.termination.converged(), "{report:?} {work:?}");
-        let mut r = vec![0.0; n];
-        system.residual(&x, &mut r);
-        // The stopping rule, re-checked independently of the solver's own bookkeeping.
-        assert!(system.measure(&r) <= 1e-11);
-        // A kept factorisation is reused: fewer refactorisations than iterations.
-        assert!(system.refactorisations < report.iterations, "{report:?}");
-    }
-
-    #[test]
-    fn converges_on_a_symmetric_system_with_a_kept_factorisation() {
-        solves(0.0);
-    }
-
-    #[test]
-    fn converges_on_a_non_symmetric_system_with_a_kept_factorisation() {
-        solves(0.4);
-    }
-
-    #[test]
-    fn a_warm_start_needs_no_refactorisation() {
-        let n = 30;
-        let mut system = cubic(n, 0.0);
-        // Start next to the solution (of data 0.01 % off, by scalar Newton on x³ + 2x = c), so
-        // the factorisation the first solve forms is one near its equilibrium, as a warm
-        // step's is (a factorisation formed far away, at a cold start, is rightly renewed).
-        let mut x: Vec<f64> = system
-            .c
-            .iter()
-            .map(|&c| {
-                let mut x = 0.0;
-                for _ in 0..30 {
-                    x -= (x * x * x + 2.0 * x - 0.9999 * c) / (3.0 * x * x + 2.0);
-                }
-                x
-            })
-            .collect();
-        let params = CorrectorParams {
-            tolerance: 1e-11,
-            max_iterations: 30,
-            ..Default::default()
-        };
-        let mut corrector = Corrector::new(n);
-        let (first, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
-        assert!(
-            first.termination.converged() && !work.stale,
-            "{first:?} {work:?}"
-        );
-        let before = system.refactorisations;
-        // A small change of the data: the kept factorisation still preconditions well (the
-        // preconditioned Jacobian within ~1e-4 of the identity: each Krylov product gains
-        // about four digits, so even the last solve, to 1e-12 absolute, stays within the
-        // products that keep a factorisation).
-        system.c.iter_mut().for_each(|c| *c *= 1.0001);
-        let (report, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
-        assert!(report.termination.converged(), "{report:?}");
-        assert_eq!(system.refactorisations, before, "{report:?} {work:?}");
-    }
-}
+#[path = "corrector_tests.rs"]
+mod tests;
