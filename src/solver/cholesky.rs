@@ -408,13 +408,7 @@ impl SparseCholesky {
     /// If no factorisation succeeded since the last failure, if `columns` is 0 or more than
     /// [`MAX_COLUMNS`], or if `rhs` is not `dim × columns` long (caller bugs).
     pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) {
-        assert!(self.factorised, "solve without a factorisation");
-        assert!(
-            (1..=MAX_COLUMNS).contains(&columns) && rhs.len() == self.dim * columns,
-            "{columns} right-hand sides of {} values for dimension {}",
-            rhs.len(),
-            self.dim
-        );
+        self.check_solve(rhs, columns);
         if let (Some(plan), Some(perm)) = (&self.plan, self.symbolic.perm()) {
             match &mut self.factor {
                 Factor::Double(factor, buffers) => {
@@ -426,14 +420,29 @@ impl SparseCholesky {
             }
             return;
         }
-        self.solve_columns_by_faer(rhs, columns);
+        self.faer_solve(rhs, columns);
     }
 
     /// As [`SparseCholesky::solve_columns_in_place`], by faer's own solve (what a supernodal
     /// factor's solve is measured and checked against; a simplicial one always takes it).
     pub fn solve_columns_by_faer(&mut self, rhs: &mut [f64], columns: usize) {
+        self.check_solve(rhs, columns);
+        self.faer_solve(rhs, columns);
+    }
+
+    /// The contract of a solve (see [`SparseCholesky::solve_columns_in_place`]'s panics).
+    fn check_solve(&self, rhs: &[f64], columns: usize) {
         assert!(self.factorised, "solve without a factorisation");
-        assert!((1..=MAX_COLUMNS).contains(&columns) && rhs.len() == self.dim * columns);
+        assert!(
+            (1..=MAX_COLUMNS).contains(&columns) && rhs.len() == self.dim * columns,
+            "{columns} right-hand sides of {} values for dimension {}",
+            rhs.len(),
+            self.dim
+        );
+    }
+
+    /// faer's solve, the contract checked.
+    fn faer_solve(&mut self, rhs: &mut [f64], columns: usize) {
         let stack = MemStack::new(&mut self.workspace);
         match &mut self.factor {
             Factor::Double(factor, _) => LltRef::<'_, usize, f64>::new(&self.symbolic, factor)

@@ -114,6 +114,7 @@ impl<T: FactorScalar> SolveBuffers<T> {
 
 /// What a solve reads of one supernode: its first column and width, its block's leading
 /// dimension (`w` + rows below), the block, its rows below, its inverse diagonal.
+#[derive(Clone, Copy)]
 struct View<'a, T> {
     start: usize,
     w: usize,
@@ -121,13 +122,6 @@ struct View<'a, T> {
     block: &'a [T],
     rows: &'a [u32],
     inv: &'a [T],
-}
-
-impl<'a, T> View<'a, T> {
-    #[inline(always)]
-    fn parts(self) -> (usize, usize, usize, &'a [T], &'a [u32], &'a [T]) {
-        (self.start, self.w, self.ld, self.block, self.rows, self.inv)
-    }
 }
 
 impl Supernode {
@@ -259,56 +253,62 @@ impl<T: FactorScalar> pulp::WithSimd for Solve<'_, T> {
         );
         // Forward: L y = b, supernode by supernode; then backward: Lᵀ x = y, in reverse.
         for s in &plan.supernodes {
-            forward(s.view(&plan.rows, factor, inverse), x, columns, scratch);
+            s.view(&plan.rows, factor, inverse)
+                .forward(x, columns, scratch);
         }
         for s in plan.supernodes.iter().rev() {
-            backward(s.view(&plan.rows, factor, inverse), x, columns, scratch);
+            s.view(&plan.rows, factor, inverse)
+                .backward(x, columns, scratch);
         }
     }
 }
 
-/// The forward substitution of one supernode, for every column.
-#[inline(always)]
-fn forward<T: FactorScalar>(v: View<'_, T>, x: &mut [T], columns: usize, scratch: &mut [T]) {
-    let (start, w, ld, block, rows, inv) = v.parts();
-    let (n, m) = (x.len() / columns, rows.len());
-    for c in 0..columns {
-        let xc = &mut x[c * n..(c + 1) * n];
-        let top = &mut xc[start..start + w];
-        for j in 0..w {
-            let col = &block[j * ld..j * ld + w];
-            let xj = top[j] * inv[j];
-            top[j] = xj;
-            for (t, &l) in top[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                *t = *t - l * xj;
+impl<T: FactorScalar> View<'_, T> {
+    /// The forward substitution of one supernode, for every column.
+    #[inline(always)]
+    fn forward(&self, x: &mut [T], columns: usize, scratch: &mut [T]) {
+        let (start, w, ld, block, rows, inv) =
+            (self.start, self.w, self.ld, self.block, self.rows, self.inv);
+        let (n, m) = (x.len() / columns, rows.len());
+        for c in 0..columns {
+            let xc = &mut x[c * n..(c + 1) * n];
+            let top = &mut xc[start..start + w];
+            for j in 0..w {
+                let col = &block[j * ld..j * ld + w];
+                let xj = top[j] * inv[j];
+                top[j] = xj;
+                for (t, &l) in top[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                    *t = *t - l * xj;
+                }
+            }
+            let below = &mut scratch[c * m..(c + 1) * m];
+            below_product(block, ld, w, top, below);
+            for (&i, &b) in rows.iter().zip(below.iter()) {
+                let xi = &mut xc[i as usize];
+                *xi = *xi - b;
             }
         }
-        let below = &mut scratch[c * m..(c + 1) * m];
-        below_product(block, ld, w, top, below);
-        for (&i, &b) in rows.iter().zip(below.iter()) {
-            let xi = &mut xc[i as usize];
-            *xi = *xi - b;
-        }
     }
-}
 
-/// The back substitution of one supernode, for every column.
-#[inline(always)]
-fn backward<T: FactorScalar>(v: View<'_, T>, x: &mut [T], columns: usize, scratch: &mut [T]) {
-    let (start, w, ld, block, rows, inv) = v.parts();
-    let (n, m) = (x.len() / columns, rows.len());
-    for c in 0..columns {
-        let xc = &mut x[c * n..(c + 1) * n];
-        let gathered = &mut scratch[c * m..(c + 1) * m];
-        for (g, &i) in gathered.iter_mut().zip(rows) {
-            *g = xc[i as usize];
-        }
-        let top = &mut xc[start..start + w];
-        below_transpose_product(block, ld, w, gathered, top);
-        for j in (0..w).rev() {
-            let col = &block[j * ld..j * ld + w];
-            let sum = dot(&col[j + 1..], &top[j + 1..]);
-            top[j] = (top[j] - sum) * inv[j];
+    /// The back substitution of one supernode, for every column.
+    #[inline(always)]
+    fn backward(&self, x: &mut [T], columns: usize, scratch: &mut [T]) {
+        let (start, w, ld, block, rows, inv) =
+            (self.start, self.w, self.ld, self.block, self.rows, self.inv);
+        let (n, m) = (x.len() / columns, rows.len());
+        for c in 0..columns {
+            let xc = &mut x[c * n..(c + 1) * n];
+            let gathered = &mut scratch[c * m..(c + 1) * m];
+            for (g, &i) in gathered.iter_mut().zip(rows) {
+                *g = xc[i as usize];
+            }
+            let top = &mut xc[start..start + w];
+            below_transpose_product(block, ld, w, gathered, top);
+            for j in (0..w).rev() {
+                let col = &block[j * ld..j * ld + w];
+                let sum = dot(&col[j + 1..], &top[j + 1..]);
+                top[j] = (top[j] - sum) * inv[j];
+            }
         }
     }
 }
@@ -406,11 +406,5 @@ fn dot<T: FactorScalar>(a: &[T], b: &[T]) -> T {
     for (&x, &y) in a_rest.iter().zip(b_rest) {
         sum = sum + x * y;
     }
-    let quads = [
-        acc[0] + acc[4],
-        acc[1] + acc[5],
-        acc[2] + acc[6],
-        acc[3] + acc[7],
-    ];
-    sum + ((quads[0] + quads[2]) + (quads[1] + quads[3]))
+    sum + lanes_sum(&acc)
 }
