@@ -123,10 +123,11 @@ fn variants(md: &mut String, repeats: usize) {
          1 m/s under the paper's loads; its Hessian whole, folded on the mirror in z = 0 \
          (half) and on both mirrors (quarter). Numeric factorisation and one solve, medians \
          of {repeats}; `auto` is faer's own choice (by flops per factor entry). The supernodal \
-         solve is codend's own (`supernodal_solve.rs`), faer's beside it; f32: the factor in \
-         single precision, as the corrector keeps it.\n\n\
-         | net | reduction | unknowns | auto picks | supernodal numeric ms | simplicial numeric ms | supernodal solve ms | faer's supernodal solve ms | f32 solve ms | faer's f32 solve ms | simplicial solve ms |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|"
+         numeric factorisation and solve are codend's own (`supernodal_factor.rs`, \
+         `supernodal_solve.rs`), faer's on the same structure beside them (timed alternately \
+         in the same loop); f32: the factor in single precision, as the corrector keeps it.\n\n\
+         | net | reduction | unknowns | auto picks | supernodal numeric ms | faer's supernodal numeric ms | f32 numeric ms | faer's f32 numeric ms | simplicial numeric ms | supernodal solve ms | faer's supernodal solve ms | f32 solve ms | faer's f32 solve ms | simplicial solve ms |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     .unwrap();
     let nets = [
@@ -196,7 +197,8 @@ fn variants(md: &mut String, repeats: usize) {
             } else {
                 "simplicial"
             };
-            // (numeric, codend's solve, faer's solve) of each variant and precision.
+            // (numeric, codend's solve, faer's solve, faer's numeric) of each variant and
+            // precision.
             let mut times = Vec::new();
             for (variant, precision) in [
                 (Variant::Supernodal, Precision::Double),
@@ -206,7 +208,12 @@ fn variants(md: &mut String, repeats: usize) {
                 let mut chol = analyse(variant);
                 chol.set_precision(precision);
                 let (mut numeric, mut solve, mut faer) = (Vec::new(), Vec::new(), Vec::new());
+                let mut faer_numeric = Vec::new();
                 for _ in 0..repeats {
+                    let t = Instant::now();
+                    chol.factorise_by_faer(&values)
+                        .expect("positive definite at equilibrium");
+                    faer_numeric.push(t.elapsed().as_secs_f64() * 1e3);
                     let t = Instant::now();
                     chol.factorise(&values)
                         .expect("positive definite at equilibrium");
@@ -220,14 +227,22 @@ fn variants(md: &mut String, repeats: usize) {
                     chol.solve_columns_by_faer(&mut rhs, 1);
                     faer.push(t.elapsed().as_secs_f64() * 1e3);
                 }
-                times.push((median(numeric), median(solve), median(faer)));
+                times.push((
+                    median(numeric),
+                    median(solve),
+                    median(faer),
+                    median(faer_numeric),
+                ));
             }
             let [double, single, simplicial] = [times[0], times[1], times[2]];
             writeln!(
                 md,
-                "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
                 pattern.dim,
                 double.0,
+                double.3,
+                single.0,
+                single.3,
                 simplicial.0,
                 double.1,
                 double.2,

@@ -6,7 +6,8 @@
 //! ~0.6× the time of faer's on the paper net's half, where faer's per-supernode dispatch
 //! dominates), a simplicial one by faer.
 
-use super::supernodal_solve::{SolveBuffers, SolvePlan};
+use super::supernodal_factor::{FactorPlan, FactorWork};
+use super::supernodal_solve::{dense_len, widest_supernode, SolveBuffers, SolvePlan};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
@@ -88,6 +89,9 @@ pub struct SparseCholesky {
     /// The supernodal solve's own plan (`supernodal_solve.rs`), for a supernodal factor; a
     /// simplicial one is solved by faer.
     plan: Option<SolvePlan>,
+    /// codend's own numeric factorisation's plan and scratch (`supernodal_factor.rs`), with
+    /// the solve's plan; without it faer factorises.
+    numeric: Option<(FactorPlan, FactorWork)>,
 }
 
 /// The numeric factor, in double precision, or in single precision with its conversion
@@ -200,9 +204,14 @@ impl SparseCholesky {
             },
         )
         .map_err(|e| CholeskyError::BadPattern(format!("symbolic analysis: {e:?}")))?;
+        let widest = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => widest_supernode(s),
+            SymbolicCholeskyRaw::Simplicial(_) => 0,
+        };
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(MAX_COLUMNS, Par::Seq),
+            FactorPlan::stack_req(widest),
         ]);
         let needed_bytes = Self::storage_bytes(&symbolic, req.size_bytes(), dim, row_idx);
         if needed_bytes > allowed_bytes {
@@ -214,6 +223,14 @@ impl SparseCholesky {
         let plan = match symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(s) => SolvePlan::new(s),
             SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
+        let numeric = match (&plan, symbolic.perm()) {
+            (Some(plan), Some(perm)) => FactorPlan::new(plan, col_ptr, row_idx, perm.arrays().1)
+                .map(|numeric| {
+                    let work = numeric.work(plan);
+                    (numeric, work)
+                }),
+            _ => None,
         };
         let factor = Factor::Double(
             vec![0.0; symbolic.len_val()],
@@ -230,6 +247,7 @@ impl SparseCholesky {
             workspace_bytes: req.size_bytes(),
             factorised: false,
             plan,
+            numeric,
         })
     }
 
@@ -245,8 +263,9 @@ impl SparseCholesky {
         let indices = match symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr().len() + s.row_idx().len() + dim,
             // Supernode bounds and pointers, the row structure and its row-major transpose;
-            // then the supernodal solve's plan (half-width rows, four words a supernode) and
-            // its buffers.
+            // then the supernodal solve's plan (half-width rows, four words a supernode), its
+            // buffers (with the dense update) and the numeric factorisation's plan and
+            // scratch.
             SymbolicCholeskyRaw::Supernodal(s) => {
                 4 * (s.n_supernodes() + 1)
                     + 2 * s.row_idx().len()
@@ -254,7 +273,8 @@ impl SparseCholesky {
                     + 1
                     + s.row_idx().len().div_ceil(2)
                     + 4 * s.n_supernodes()
-                    + SolveBuffers::<f64>::bound_bytes(dim, MAX_COLUMNS) / 8
+                    + SolveBuffers::<f64>::bound_bytes(dim, MAX_COLUMNS, dense_len(s)) / 8
+                    + FactorPlan::bound_bytes(dim, row_idx.len(), s.n_supernodes(), dim).div_ceil(8)
             }
         };
         // Permutation both ways, the pattern copy and the diagonal positions.
@@ -336,8 +356,32 @@ impl SparseCholesky {
         self.symbolic.len_val()
     }
 
-    /// Numeric factorisation of the matrix with these values (pattern order).
+    /// Numeric factorisation of the matrix with these values (pattern order): codend's own
+    /// on a supernodal structure (`supernodal_factor.rs`), faer's otherwise.
     pub fn factorise(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
+        self.factorised = false;
+        let (Some(plan), Some((numeric, work))) = (&self.plan, &mut self.numeric) else {
+            return self.factorise_by_faer(values);
+        };
+        let stack = MemStack::new(&mut self.workspace);
+        let ok = match &mut self.factor {
+            Factor::Double(factor, buffers) => {
+                buffers.factorise(plan, numeric, work, values, factor, stack)
+            }
+            Factor::Single {
+                factor, buffers, ..
+            } => buffers.factorise(plan, numeric, work, values, factor, stack),
+        };
+        if !ok {
+            return Err(CholeskyError::NotPositiveDefinite);
+        }
+        self.factorised = true;
+        Ok(())
+    }
+
+    /// As [`SparseCholesky::factorise`], by faer's own numeric factorisation (what codend's
+    /// is measured and checked against, and what a simplicial structure always takes).
+    pub fn factorise_by_faer(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
         self.factorised = false;
         let pattern = SymbolicSparseColMatRef::new_checked(
             self.dim,

@@ -134,6 +134,20 @@ fn symmetric_product(col_ptr: &[usize], row_idx: &[usize], values: &[f64], x: &[
     y
 }
 
+/// The supernodal factorisation of a pattern by node blocks of 3, in `precision`.
+fn supernodal(
+    dim: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    precision: Precision,
+) -> SparseCholesky {
+    let mut chol =
+        SparseCholesky::with_variant(dim, col_ptr, row_idx, 3, usize::MAX, Variant::Supernodal)
+            .unwrap();
+    chol.set_precision(precision);
+    chol
+}
+
 /// codend's own supernodal solve (`supernodal_solve.rs`) recovers a known solution, for one and
 /// for several right-hand sides, in both precisions, and agrees with faer's solve on the same
 /// factor.
@@ -141,16 +155,7 @@ fn symmetric_product(col_ptr: &[usize], row_idx: &[usize], values: &[f64], x: &[
 fn the_supernodal_solve_recovers_a_known_solution_and_agrees_with_faer() {
     let (dim, col_ptr, row_idx, values) = grid_of_blocks(12);
     for precision in [Precision::Double, Precision::Single] {
-        let mut chol = SparseCholesky::with_variant(
-            dim,
-            &col_ptr,
-            &row_idx,
-            3,
-            usize::MAX,
-            Variant::Supernodal,
-        )
-        .unwrap();
-        chol.set_precision(precision);
+        let mut chol = supernodal(dim, &col_ptr, &row_idx, precision);
         assert!(chol.is_supernodal() && chol.plan.is_some());
         chol.factorise(&values).unwrap();
         // κ < 10 (diagonal dominance: Gershgorin bounds the spectrum in [20 − 1 − 4·1.3, 21 +
@@ -185,5 +190,71 @@ fn the_supernodal_solve_recovers_a_known_solution_and_agrees_with_faer() {
                 );
             }
         }
+    }
+}
+
+/// The factor values of `chol`'s last factorisation, in double precision.
+fn factor_values(chol: &SparseCholesky) -> Vec<f64> {
+    match &chol.factor {
+        Factor::Double(factor, _) => factor.clone(),
+        Factor::Single { factor, .. } => factor.iter().map(|&v| v as f64).collect(),
+    }
+}
+
+/// codend's own supernodal numeric factorisation (`supernodal_factor.rs`) gives faer's factor
+/// on the same structure, entry by entry, in both precisions; a second factorisation of other
+/// values in the same storage gives what a fresh one does; a pivot that is not positive or not
+/// a number is refused.
+#[test]
+fn the_supernodal_factorisation_agrees_with_faer() {
+    let (dim, col_ptr, row_idx, values) = grid_of_blocks(12);
+    for precision in [Precision::Double, Precision::Single] {
+        let mut chol = supernodal(dim, &col_ptr, &row_idx, precision);
+        assert!(chol.numeric.is_some());
+        // Another matrix first, so the storage holds a stale factor.
+        let other: Vec<f64> = values.iter().map(|v| v * 1.5 + 0.01).collect();
+        chol.factorise(&other).unwrap();
+        chol.factorise(&values).unwrap();
+        let ours = factor_values(&chol);
+        chol.factorise_by_faer(&values).unwrap();
+        let theirs = factor_values(&chol);
+        // The same sums in another order: entries of L are O(√20) and the matrix has κ < 10
+        // (see the solve's test), so they agree to ~10 ε of the precision, with a margin.
+        let bound = match precision {
+            Precision::Double => 1e-13,
+            Precision::Single => 1e-5,
+        };
+        // Only the lower triangle of a diagonal block is the factor (faer leaves other
+        // values above it).
+        let plan = chol.plan.as_ref().unwrap();
+        let mut compared = 0;
+        for sn in &plan.supernodes {
+            let (w, ld) = (sn.ncols as usize, (sn.ncols + sn.rows_len) as usize);
+            for c in 0..w {
+                for r in c..ld {
+                    let k = sn.values + c * ld + r;
+                    let (a, b) = (ours[k], theirs[k]);
+                    assert!(
+                        (a - b).abs() <= bound,
+                        "{precision:?} entry {k}: {a} vs faer {b}"
+                    );
+                    compared += usize::from(b != 0.0);
+                }
+            }
+        }
+        // Every structural entry of a factor of this size is compared, and most are not zero.
+        assert!(compared > ours.len() / 2, "{compared} of {}", ours.len());
+        let mut bad = values.clone();
+        bad[chol.diagonal_positions()[dim / 2]] = -50.0;
+        assert_eq!(
+            chol.factorise(&bad),
+            Err(CholeskyError::NotPositiveDefinite)
+        );
+        assert!(!chol.is_factorised());
+        bad[chol.diagonal_positions()[dim / 2]] = f64::NAN;
+        assert_eq!(
+            chol.factorise(&bad),
+            Err(CholeskyError::NotPositiveDefinite)
+        );
     }
 }

@@ -19,6 +19,7 @@ mod newton;
 mod newton_krylov;
 mod pcg;
 mod shifted;
+mod supernodal_factor;
 mod supernodal_solve;
 
 pub use block_gmres::{BlockGmres, BlockOperator, BlockReport};

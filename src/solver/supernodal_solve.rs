@@ -12,12 +12,19 @@
 //! `col_ptr_for_val[s]`, the diagonal triangle on top and the rows of `pattern` (global
 //! indices, not those of the diagonal block) below.
 
+use super::supernodal_factor::{FactorPlan, FactorWork};
+use faer::dyn_stack::MemStack;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use std::ops::{Add, Mul, Sub};
 
 /// The scalar of a factor: f32 (a preconditioner) or f64.
 pub trait FactorScalar:
-    Copy + Default + Add<Output = Self> + Mul<Output = Self> + Sub<Output = Self>
+    Copy
+    + Default
+    + Add<Output = Self>
+    + Mul<Output = Self>
+    + Sub<Output = Self>
+    + faer::traits::ComplexField
 {
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
@@ -44,12 +51,12 @@ impl FactorScalar for f64 {
 /// One supernode: its first column, width, where its block starts among the values, and its
 /// rows below the diagonal block (a range of [`SolvePlan::rows`]).
 #[derive(Clone, Copy, Debug)]
-struct Supernode {
-    start: u32,
-    ncols: u32,
-    values: usize,
-    rows_start: u32,
-    rows_len: u32,
+pub(super) struct Supernode {
+    pub(super) start: u32,
+    pub(super) ncols: u32,
+    pub(super) values: usize,
+    pub(super) rows_start: u32,
+    pub(super) rows_len: u32,
 }
 
 /// What a solve in one precision keeps: the right-hand sides in the factor's order, the
@@ -60,6 +67,9 @@ pub struct SolveBuffers<T> {
     permuted: Vec<T>,
     scratch: Vec<T>,
     inverse: Vec<T>,
+    /// The numeric factorisation's dense update of a wide supernode
+    /// ([`SolvePlan::dense_len`] values).
+    dense: Vec<T>,
 }
 
 impl<T: FactorScalar> SolveBuffers<T> {
@@ -70,20 +80,47 @@ impl<T: FactorScalar> SolveBuffers<T> {
                 permuted: vec![T::default(); dim * columns],
                 scratch: vec![T::default(); plan.scratch_len(columns)],
                 inverse: vec![T::default(); dim],
+                dense: vec![T::default(); plan.dense_len()],
             },
             None => SolveBuffers::default(),
         }
     }
 
     /// Bytes a plan's buffers take (an upper bound before the plan exists: the scratch is at
-    /// most `dim` rows a column).
-    pub fn bound_bytes(dim: usize, columns: usize) -> usize {
-        (2 * dim * columns + dim) * std::mem::size_of::<T>()
+    /// most `dim` rows a column), with `dense` values of the dense update.
+    pub fn bound_bytes(dim: usize, columns: usize, dense: usize) -> usize {
+        (2 * dim * columns + dim + dense) * std::mem::size_of::<T>()
     }
 
     /// Records a new factorisation (its inverse diagonal).
     pub fn factorised(&mut self, plan: &SolvePlan, factor: &[T]) {
         plan.inverse_diagonal(factor, &mut self.inverse);
+    }
+
+    /// Factorises the matrix with these `values` (pattern order) into `factor` by codend's own
+    /// numeric factorisation (`supernodal_factor.rs`, the scratch borrowed from the solve's)
+    /// and records it; `false` where the matrix is not numerically positive definite.
+    pub fn factorise(
+        &mut self,
+        plan: &SolvePlan,
+        numeric: &FactorPlan,
+        work: &mut FactorWork,
+        values: &[f64],
+        factor: &mut [T],
+        stack: &mut MemStack,
+    ) -> bool {
+        let ok = numeric.factorise(
+            plan,
+            values,
+            factor,
+            work,
+            (&mut self.scratch, &mut self.dense),
+            stack,
+        );
+        if ok {
+            self.factorised(plan, factor);
+        }
+        ok
     }
 
     /// `rhs ← A⁻¹ rhs` for `columns` right-hand sides (column-major): permuted into the
@@ -147,10 +184,13 @@ impl Supernode {
 /// The supernodes' structure in the compact form the solves read.
 #[derive(Clone, Debug, Default)]
 pub struct SolvePlan {
-    supernodes: Vec<Supernode>,
-    rows: Vec<u32>,
+    pub(super) supernodes: Vec<Supernode>,
+    /// The rows below the diagonal blocks, supernode after supernode (factor order).
+    pub(super) rows: Vec<u32>,
     /// Largest count of rows below a diagonal block (the gather buffer's size per column).
-    widest: usize,
+    pub(super) widest: usize,
+    /// See [`SolvePlan::dense_len`].
+    dense_len: usize,
 }
 
 impl SolvePlan {
@@ -165,6 +205,7 @@ impl SolvePlan {
             supernodes: Vec::with_capacity(n),
             rows: Vec::new(),
             widest: 0,
+            dense_len: dense_len(symbolic),
         };
         for s in 0..n {
             let pattern = symbolic.supernode(s).pattern();
@@ -182,6 +223,12 @@ impl SolvePlan {
             });
         }
         Some(plan)
+    }
+
+    /// Values of the numeric factorisation's dense update: the rows below a descendant times
+    /// the columns of its target (see [`dense_len`]).
+    pub fn dense_len(&self) -> usize {
+        self.dense_len
     }
 
     /// Scratch values a solve of `columns` right-hand sides needs.
@@ -223,6 +270,28 @@ impl SolvePlan {
             scratch,
         })
     }
+}
+
+/// Values of the numeric factorisation's dense update under `symbolic`: the most rows below
+/// a diagonal block times the widest supernode (an update has at most the rows of its
+/// descendant and the columns of its target).
+pub fn dense_len(symbolic: &SymbolicSupernodalCholesky<usize>) -> usize {
+    let (begin, end) = (symbolic.supernode_begin(), symbolic.supernode_end());
+    let (mut rows, mut width) = (0, 0);
+    for s in 0..symbolic.n_supernodes() {
+        rows = rows.max(symbolic.supernode(s).pattern().len());
+        width = width.max(end[s] - begin[s]);
+    }
+    rows.saturating_mul(width)
+}
+
+/// The widest supernode's columns under `symbolic`.
+pub fn widest_supernode(symbolic: &SymbolicSupernodalCholesky<usize>) -> usize {
+    let (begin, end) = (symbolic.supernode_begin(), symbolic.supernode_end());
+    (0..symbolic.n_supernodes())
+        .map(|s| end[s] - begin[s])
+        .max()
+        .unwrap_or(0)
 }
 
 /// The arguments of a solve, for pulp's dispatch.
@@ -278,14 +347,14 @@ impl<T: FactorScalar> View<'_, T> {
                 let xj = top[j] * inv[j];
                 top[j] = xj;
                 for (t, &l) in top[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                    *t = *t - l * xj;
+                    *t -= l * xj;
                 }
             }
             let below = &mut scratch[c * m..(c + 1) * m];
             below_product(block, ld, w, top, below);
             for (&i, &b) in rows.iter().zip(below.iter()) {
                 let xi = &mut xc[i as usize];
-                *xi = *xi - b;
+                *xi -= b;
             }
         }
     }
@@ -325,14 +394,14 @@ fn below_product<T: FactorScalar>(block: &[T], ld: usize, w: usize, top: &[T], b
         let (c0, c1, c2, c3) = (col(j), col(j + 1), col(j + 2), col(j + 3));
         let (t0, t1, t2, t3) = (top[j], top[j + 1], top[j + 2], top[j + 3]);
         for ((((b, &a0), &a1), &a2), &a3) in below.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-            *b = *b + ((a0 * t0 + a1 * t1) + (a2 * t2 + a3 * t3));
+            *b += (a0 * t0 + a1 * t1) + (a2 * t2 + a3 * t3);
         }
         j += 4;
     }
     while j < w {
         let (c0, t0) = (col(j), top[j]);
         for (b, &a0) in below.iter_mut().zip(c0) {
-            *b = *b + a0 * t0;
+            *b += a0 * t0;
         }
         j += 1;
     }
@@ -359,27 +428,27 @@ fn below_transpose_product<T: FactorScalar>(
             let g = &gathered[k..k + 8];
             let (a0, a1, a2, a3) = (&c0[k..k + 8], &c1[k..k + 8], &c2[k..k + 8], &c3[k..k + 8]);
             for l in 0..8 {
-                acc[0][l] = acc[0][l] + a0[l] * g[l];
-                acc[1][l] = acc[1][l] + a1[l] * g[l];
-                acc[2][l] = acc[2][l] + a2[l] * g[l];
-                acc[3][l] = acc[3][l] + a3[l] * g[l];
+                acc[0][l] += a0[l] * g[l];
+                acc[1][l] += a1[l] * g[l];
+                acc[2][l] += a2[l] * g[l];
+                acc[3][l] += a3[l] * g[l];
             }
         }
         let mut sums = acc.map(|a| lanes_sum(&a));
         for k in whole..m {
             let g = gathered[k];
-            sums[0] = sums[0] + c0[k] * g;
-            sums[1] = sums[1] + c1[k] * g;
-            sums[2] = sums[2] + c2[k] * g;
-            sums[3] = sums[3] + c3[k] * g;
+            sums[0] += c0[k] * g;
+            sums[1] += c1[k] * g;
+            sums[2] += c2[k] * g;
+            sums[3] += c3[k] * g;
         }
         for (t, s) in top[j..j + 4].iter_mut().zip(sums) {
-            *t = *t - s;
+            *t -= s;
         }
         j += 4;
     }
     while j < w {
-        top[j] = top[j] - dot(col(j), gathered);
+        top[j] -= dot(col(j), gathered);
         j += 1;
     }
 }
@@ -399,12 +468,12 @@ fn dot<T: FactorScalar>(a: &[T], b: &[T]) -> T {
     let (b8, b_rest) = b.split_at(a8.len());
     for (ca, cb) in a8.chunks_exact(8).zip(b8.chunks_exact(8)) {
         for l in 0..8 {
-            acc[l] = acc[l] + ca[l] * cb[l];
+            acc[l] += ca[l] * cb[l];
         }
     }
     let mut sum = T::default();
     for (&x, &y) in a_rest.iter().zip(b_rest) {
-        sum = sum + x * y;
+        sum += x * y;
     }
     sum + lanes_sum(&acc)
 }
