@@ -23,7 +23,11 @@ const FOLLOWER_PASSES: usize = 200;
 /// equilibrium (T90 near the cod-end node, square hoops) the last digits below
 /// [`GUESS_TOLERANCE`] can take hundreds of iterations (a soft mode held by the slack-twine
 /// regularisation); a guess that good is kept and the full solve polishes it if it must.
-const SECTOR_ITERATIONS: usize = 100;
+/// Under the mesh-opening stiffness the sector's energy is not convex and its shifted Newton
+/// crawls: the 20×10 diamond net on the 0.4 m circle at 0.01 N·m/rad took 77 iterations with
+/// faer's factorisation and 134 with codend's (the same factor to rounding), so 100 cut it off
+/// short of a guess the full solve could finish (a sector iteration costs microseconds).
+const SECTOR_ITERATIONS: usize = 300;
 
 /// Unit radial direction at angular coordinate `u` (fraction of a turn).
 fn round(u: f64) -> Vector3<f64> {

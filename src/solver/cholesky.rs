@@ -2,9 +2,10 @@
 //! factorisation with an AMD ordering: the symbolic analysis is done once per pattern; each
 //! numeric factorisation and solve reuses the preallocated factor storage and workspace, so
 //! the Newton loop does not allocate. Runs sequentially: inside an FMU the host owns the threads.
-//! A supernodal factor is solved by codend's own triangular solves (`supernodal_solve.rs`:
-//! ~0.6× the time of faer's on the paper net's half, where faer's per-supernode dispatch
-//! dominates), a simplicial one by faer.
+//! A supernodal structure is factorised by codend's own numeric factorisation
+//! (`supernodal_factor.rs`: 0.56–0.91× faer's time, no permutation of the matrix per call) and
+//! solved by codend's own triangular solves (`supernodal_solve.rs`: ~0.6× faer's on the paper
+//! net's half, where faer's per-supernode dispatch dominates); a simplicial one by faer.
 
 use super::supernodal_factor::{FactorPlan, FactorWork};
 use super::supernodal_solve::{dense_len, widest_supernode, SolveBuffers, SolvePlan};
