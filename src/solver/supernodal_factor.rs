@@ -94,7 +94,7 @@ impl FactorPlan {
                 let local = if r < start + w {
                     r - start
                 } else {
-                    w + rows_of(solve, sn).binary_search(&(r as u32)).ok()?
+                    w + sn.rows(&solve.rows).binary_search(&(r as u32)).ok()?
                 };
                 let ld = w + sn.rows_len as usize;
                 assembly.push((sn.values + (c - start) * ld + local) as u32);
@@ -133,14 +133,14 @@ impl FactorPlan {
             let (start, w) = (sn.start as usize, sn.ncols as usize);
             let s32 = s as u32;
             stamp[start..start + w].fill(s32);
-            for &i in rows_of(solve, sn) {
+            for &i in sn.rows(&solve.rows) {
                 stamp[i as usize] = s32;
             }
             let mut d = work.head[s];
             while d != NONE {
                 let next = work.next[d as usize];
                 let dn = &solve.supernodes[d as usize];
-                let rows = &rows_of(solve, dn)[work.position[d as usize] as usize..];
+                let rows = &dn.rows(&solve.rows)[work.position[d as usize] as usize..];
                 if rows.iter().any(|&i| stamp[i as usize] != s32) {
                     return false;
                 }
@@ -170,7 +170,7 @@ impl FactorPlan {
     ) {
         let position = work.position[d as usize] as usize + applied;
         work.position[d as usize] = position as u32;
-        if let Some(&row) = rows_of(solve, dn).get(position) {
+        if let Some(&row) = dn.rows(&solve.rows).get(position) {
             let t = self.owner[row as usize] as usize;
             work.next[d as usize] = work.head[t];
             work.head[t] = d;
@@ -209,13 +209,6 @@ impl FactorPlan {
     }
 }
 
-/// The rows below a supernode's diagonal block.
-#[inline(always)]
-fn rows_of<'a>(solve: &'a SolvePlan, sn: &Supernode) -> &'a [u32] {
-    let start = sn.rows_start as usize;
-    &solve.rows[start..start + sn.rows_len as usize]
-}
-
 /// The arguments of a factorisation, for pulp's dispatch.
 struct Factorise<'a, T> {
     plan: &'a FactorPlan,
@@ -248,7 +241,7 @@ impl<T: FactorScalar> pulp::WithSimd for Factorise<'_, T> {
         work.head.fill(NONE);
         for (s, sn) in solve.supernodes.iter().enumerate() {
             let (start, w) = (sn.start as usize, sn.ncols as usize);
-            let rows = rows_of(solve, sn);
+            let rows = sn.rows(&solve.rows);
             let ld = w + rows.len();
             for j in 0..w {
                 work.relative[start + j] = j as u32;
@@ -305,7 +298,7 @@ fn update<T: FactorScalar>(
     let (wd, md) = (dn.ncols as usize, dn.rows_len as usize);
     let ldd = wd + md;
     let source = &before[dn.values..dn.values + ldd * wd];
-    let rows = &rows_of(solve, dn)[position..];
+    let rows = &dn.rows(&solve.rows)[position..];
     let applied = rows
         .iter()
         .take_while(|&&i| (i as usize) < start + w)
@@ -330,10 +323,7 @@ fn update<T: FactorScalar>(
         );
         for c in 0..applied {
             let target = &mut block[(rows[c] as usize - start) * ld..][..ld];
-            for (&r, &t) in local[c..].iter().zip(&product[c * m + c..(c + 1) * m]) {
-                let x = &mut target[r as usize];
-                *x -= t;
-            }
+            scatter_subtract(target, &local[c..], &product[c * m + c..(c + 1) * m]);
         }
         return applied;
     }
@@ -360,12 +350,17 @@ fn update<T: FactorScalar>(
         let column = |k: usize| &source[k * ldd + first..k * ldd + first + len];
         multiply_add(sum, wd, column);
         let target = &mut block[(rows[c] as usize - start) * ld..][..ld];
-        for (&r, &t) in local[c..].iter().zip(sum.iter()) {
-            let x = &mut target[r as usize];
-            *x -= t;
-        }
+        scatter_subtract(target, &local[c..], sum);
     }
     applied
+}
+
+/// `target[r_i] −= values_i` for the local rows `r_i` of `rows`.
+#[inline(always)]
+fn scatter_subtract<T: FactorScalar>(target: &mut [T], rows: &[u32], values: &[T]) {
+    for (&r, &t) in rows.iter().zip(values) {
+        target[r as usize] -= t;
+    }
 }
 
 /// Factorises a supernode's column panel in place (`ld` rows, `w` columns, column-major):

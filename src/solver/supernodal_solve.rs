@@ -162,6 +162,13 @@ struct View<'a, T> {
 }
 
 impl Supernode {
+    /// Its rows below the diagonal block, of the plan's `rows`.
+    #[inline(always)]
+    pub(super) fn rows<'a>(&self, rows: &'a [u32]) -> &'a [u32] {
+        let start = self.rows_start as usize;
+        &rows[start..start + self.rows_len as usize]
+    }
+
     #[inline(always)]
     fn view<'a, T>(&self, rows: &'a [u32], factor: &'a [T], inverse: &'a [T]) -> View<'a, T> {
         let (start, w, m) = (
@@ -175,7 +182,7 @@ impl Supernode {
             w,
             ld,
             block: &factor[self.values..self.values + ld * w],
-            rows: &rows[self.rows_start as usize..self.rows_start as usize + m],
+            rows: self.rows(rows),
             inv: &inverse[start..start + w],
         }
     }
