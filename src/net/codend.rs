@@ -7,6 +7,7 @@
 //! cone from the opening to an apex on the x axis (the paper's start), see [`Codend::cone`].
 
 use super::mesh::{Corner, Face, MeshType};
+use super::opening::unit_circle;
 use super::{Net, NetError, Opening, Twine};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -94,6 +95,9 @@ pub struct Codend {
     pub net: Net,
     /// Angular coordinate u of each knot (fraction of a turn); 0 for the cod-end node.
     pub angle: Vec<f64>,
+    /// `unit_circle(angle)` of each knot: its point and derivatives on an elliptic opening
+    /// without trigonometry at every change of the opening's size.
+    circle: Vec<(f64, f64)>,
     /// Id of the cod-end node (the last node).
     pub codend_node: usize,
     /// The mesh corners (pairs of twines consecutive around a knot), see [`Corner`].
@@ -148,6 +152,7 @@ impl Codend {
                 fixed,
                 loads: None,
             },
+            circle: layout.angle.iter().map(|&u| unit_circle(u)).collect(),
             angle: layout.angle,
             codend_node,
             corners: layout.corners,
@@ -173,7 +178,7 @@ impl Codend {
         self.opening = opening;
         for k in 0..self.knots_per_row() {
             if self.net.fixed[k] {
-                self.net.nodes[k] = opening.point(self.angle[k]);
+                self.net.nodes[k] = opening.point_on(self.angle[k], self.circle[k]);
             }
         }
         Ok(())
@@ -233,8 +238,7 @@ impl Codend {
         if i == self.codend_node {
             return Vector3::zeros();
         }
-        self.opening
-            .point(self.angle[i])
+        self.point_of(i)
             .try_normalize(0.0)
             .unwrap_or_else(Vector3::zeros)
     }
@@ -245,7 +249,7 @@ impl Codend {
         if !self.net.fixed[i] {
             return Vector3::zeros();
         }
-        let (pa, pb) = self.opening.point_derivative(self.angle[i]);
+        let (pa, pb) = self.point_derivative_of(i);
         pa * da + pb * db
     }
 
@@ -255,30 +259,38 @@ impl Codend {
         if i == self.codend_node {
             return Vector3::zeros();
         }
-        let g = self.opening.point(self.angle[i]);
+        let g = self.point_of(i);
         let norm = g.norm();
         if norm == 0.0 {
             return Vector3::zeros();
         }
         let r = g / norm;
-        let (pa, pb) = self.opening.point_derivative(self.angle[i]);
+        let (pa, pb) = self.point_derivative_of(i);
         let dg = pa * da + pb * db;
         (dg - r * r.dot(&dg)) / norm
+    }
+
+    /// Node `i`'s point on the opening curve, `Γ(u_i)` (m).
+    fn point_of(&self, i: usize) -> Vector3<f64> {
+        self.opening.point_on(self.angle[i], self.circle[i])
+    }
+
+    /// `(∂Γ/∂a, ∂Γ/∂b)` at node `i`'s angular coordinate (m/m).
+    fn point_derivative_of(&self, i: usize) -> (Vector3<f64>, Vector3<f64>) {
+        self.opening
+            .point_derivative_on(self.angle[i], self.circle[i])
     }
 
     /// Mean distance of the row-0 knots from the axis, m: the radius of the equivalent circle.
     pub fn mean_opening_radius(&self) -> f64 {
         let per_row = self.knots_per_row();
-        (0..per_row)
-            .map(|k| self.opening.point(self.angle[k]).norm())
-            .sum::<f64>()
-            / per_row as f64
+        (0..per_row).map(|k| self.point_of(k).norm()).sum::<f64>() / per_row as f64
     }
 
     /// The opening knots' prescribed positions: row 0 on Γ (free four-knot knots included).
     pub fn opening_positions(&self) -> Vec<Vector3<f64>> {
         (0..self.knots_per_row())
-            .map(|k| self.opening.point(self.angle[k]))
+            .map(|k| self.point_of(k))
             .collect()
     }
 
@@ -304,7 +316,7 @@ impl Codend {
         let mut nodes = Vec::with_capacity(self.codend_node + 1);
         for r in 0..rows {
             for i in self.row_knots(r) {
-                let mut p = self.opening.point(self.angle[i]) * scale(r);
+                let mut p = self.point_of(i) * scale(r);
                 p.x = x[r];
                 nodes.push(p);
             }
@@ -326,7 +338,9 @@ impl Codend {
             let q = steps.len();
             let whole: f64 = steps.iter().sum::<f64>() * (span / q) as f64;
             let reach = whole + (k1..k1 + span % q).map(|k| steps[k % q]).sum::<f64>();
-            let gap = (opening.point(self.angle[k2]) - opening.point(self.angle[k1])).norm();
+            let gap = (opening.point_on(self.angle[k2], self.circle[k2])
+                - opening.point_on(self.angle[k1], self.circle[k1]))
+            .norm();
             if gap > reach {
                 return Err(NetError::Unreachable {
                     gap,

@@ -61,10 +61,15 @@ impl Opening {
 
     /// Point Γ(u) of the opening curve for the angular coordinate `u` (fraction of a turn), m.
     pub fn point(&self, u: f64) -> Vector3<f64> {
+        self.point_on(u, unit_circle(u))
+    }
+
+    /// [`Opening::point`] with `circle = unit_circle(u)` computed beforehand (a net's knots
+    /// keep theirs: no trigonometry per call).
+    pub fn point_on(&self, u: f64, circle: (f64, f64)) -> Vector3<f64> {
         match *self {
             Opening::Ellipse { a, b } | Opening::FourKnots { a, b } => {
-                let phi = 2.0 * PI * u;
-                Vector3::new(0.0, a * phi.cos(), b * phi.sin())
+                Vector3::new(0.0, a * circle.0, b * circle.1)
             }
             Opening::Rectangle { a, b } => rectangle_point(a, b, u),
         }
@@ -74,14 +79,16 @@ impl Opening {
     /// m/m. Exact: the ellipse is linear in (a, b), the rectangle's arc-length walk linear on
     /// each side (at a corner, the side the walk is on).
     pub fn point_derivative(&self, u: f64) -> (Vector3<f64>, Vector3<f64>) {
+        self.point_derivative_on(u, unit_circle(u))
+    }
+
+    /// [`Opening::point_derivative`] with `circle = unit_circle(u)` computed beforehand.
+    pub fn point_derivative_on(&self, u: f64, circle: (f64, f64)) -> (Vector3<f64>, Vector3<f64>) {
         match *self {
-            Opening::Ellipse { .. } | Opening::FourKnots { .. } => {
-                let phi = 2.0 * PI * u;
-                (
-                    Vector3::new(0.0, phi.cos(), 0.0),
-                    Vector3::new(0.0, 0.0, phi.sin()),
-                )
-            }
+            Opening::Ellipse { .. } | Opening::FourKnots { .. } => (
+                Vector3::new(0.0, circle.0, 0.0),
+                Vector3::new(0.0, 0.0, circle.1),
+            ),
             Opening::Rectangle { a, b } => rectangle_point_derivative(a, b, u),
         }
     }
@@ -93,6 +100,13 @@ impl Opening {
             _ => true,
         }
     }
+}
+
+/// `(cos 2πu, sin 2πu)`: the point of angular coordinate `u` (fraction of a turn) on the unit
+/// circle, what the ellipse's point and derivatives are made of.
+pub fn unit_circle(u: f64) -> (f64, f64) {
+    let phi = 2.0 * PI * u;
+    (phi.cos(), phi.sin())
 }
 
 /// Columns of the four attached knots: the nearest columns to u = 0, 1/4, 1/2, 3/4.
