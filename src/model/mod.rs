@@ -12,6 +12,7 @@ mod loads;
 mod morison;
 mod outputs;
 mod profile;
+mod summary_change;
 
 pub use axisymmetric::AxisymmetricCodend;
 pub use bending::KnotBending;
@@ -20,8 +21,9 @@ pub use cyclic::CyclicSector;
 pub use energy::{largest, HessianPattern, Parity, SlackStiffness, TotalEnergy};
 pub use law::{LawError, TwineLaw};
 pub use loads::LoadModel;
-pub use outputs::{largest_residual_force, NetForces, Summary, SummaryChange};
+pub use outputs::{largest_residual_force, NetForces, Summary};
 pub use profile::{
     knot_opening_angles, profile, profile_change, row_shape, row_shape_change, station_rows,
     RowShape,
 };
+pub use summary_change::{SummaryBasis, SummaryChange};

@@ -13,7 +13,7 @@
 use super::shape::ShapeChange;
 use super::tangent::TANGENT_RTOL;
 use super::{Inputs, Scene, SceneError};
-use crate::model::SummaryChange;
+use crate::model::SummaryBasis;
 use nalgebra::Vector3;
 
 /// First-order change of the outputs (units of [`super::Outputs`] per unit input change).
@@ -140,19 +140,23 @@ pub(super) struct KeptSensitivities {
     tangents: [Option<Vec<Vector3<f64>>>; 6],
     shapes: [Option<ShapeChange>; 6],
     known: [bool; 6],
+    /// What the outputs' changes need of the equilibrium (the maxima, the energy's gradient),
+    /// computed at its first column.
+    basis: Option<SummaryBasis>,
     /// Whether the reduction has been chosen for this equilibrium (once: the same inputs and
     /// the same symmetric shape give the same choice).
     reduced: bool,
 }
 
 impl KeptSensitivities {
-    /// Bytes of the kept tangents (for the memory limit).
+    /// Bytes of the kept tangents and of the outputs' basis (for the memory limit).
     pub(super) fn tangent_bytes(&self) -> u64 {
         self.tangents
             .iter()
             .flatten()
             .map(|t| (t.len() * std::mem::size_of::<Vector3<f64>>()) as u64)
-            .sum()
+            .sum::<u64>()
+            + self.basis.as_ref().map_or(0, SummaryBasis::bytes)
     }
 }
 
@@ -226,6 +230,7 @@ impl Scene {
                 tangents: std::array::from_fn(|_| None),
                 shapes: std::array::from_fn(|_| None),
                 known: [false; 6],
+                basis: None,
                 reduced: false,
             }));
         }
@@ -260,7 +265,14 @@ impl Scene {
         let flow: Vec<usize> = (0..3).filter(|j| !across.contains(j)).collect();
         let mut groups: Vec<Vec<usize>> = vec![flow, vec![3, 4], vec![5]];
         groups.extend(across.iter().map(|&j| vec![j]));
-        let result = self.solve_groups(&x, &inputs, &groups, needed, known);
+        let result = self.summary_basis(&x, &inputs).and_then(|basis| {
+            let columns = self.solve_groups(&x, &inputs, &groups, needed, known, &basis);
+            self.sensitivities
+                .as_mut()
+                .expect("set by the caller")
+                .basis = Some(basis);
+            columns
+        });
         self.state.positions = x;
         let kept = self.sensitivities.as_mut().expect("set by the caller");
         for (j, column, tangent) in result? {
@@ -273,8 +285,26 @@ impl Scene {
         Ok(())
     }
 
+    /// The kept outputs' basis of the equilibrium `x` of `inputs` (taken out of the kept
+    /// sensitivities; the caller puts it back), or a new one.
+    fn summary_basis(
+        &mut self,
+        x: &[Vector3<f64>],
+        inputs: &Inputs,
+    ) -> Result<SummaryBasis, SceneError> {
+        let kept = self.sensitivities.as_mut().expect("set by the caller");
+        if let Some(basis) = kept.basis.take() {
+            return Ok(basis);
+        }
+        let mut loads = vec![Vector3::zeros(); x.len()];
+        self.loads.at(&self.geometry, x, inputs, &mut loads)?;
+        let net = self.geometry.net();
+        SummaryBasis::at(net, self.energy.law(), self.energy.bending(), x, &loads)
+            .ok_or_else(|| SceneError::Config("a net without knots has no outputs".into()))
+    }
+
     /// The columns `(input, column, tangent)` of the `groups` with a `needed` column not
-    /// `known`, at the equilibrium `x` of `inputs`.
+    /// `known`, at the equilibrium `x` of `inputs`, with its outputs' `basis`.
     fn solve_groups(
         &mut self,
         x: &[Vector3<f64>],
@@ -282,9 +312,8 @@ impl Scene {
         groups: &[Vec<usize>],
         needed: [bool; 6],
         known: [bool; 6],
+        basis: &SummaryBasis,
     ) -> Result<Vec<(usize, [f64; 12], Vec<Vector3<f64>>)>, SceneError> {
-        let mut loads = vec![Vector3::zeros(); x.len()];
-        self.loads.at(&self.geometry, x, inputs, &mut loads)?;
         let mut columns = Vec::with_capacity(6);
         for group in groups {
             if !group.iter().any(|&j| needed[j] && !known[j]) {
@@ -293,7 +322,7 @@ impl Scene {
             let units: Vec<Inputs> = group.iter().map(|&j| Sensitivities::unit(j)).collect();
             let tangents = self.tangents_at(x, inputs, &units, TANGENT_RTOL)?;
             for ((&j, unit), dx) in group.iter().zip(&units).zip(tangents) {
-                let outputs = self.output_change_along(x, &loads, unit, &dx)?.values();
+                let outputs = self.output_change_along(x, basis, unit, &dx)?.values();
                 columns.push((j, outputs, dx));
             }
         }
@@ -301,11 +330,11 @@ impl Scene {
     }
 
     /// The outputs' change along the tangent `dx` of `change` at the equilibrium `x` of the
-    /// current inputs, whose loads are `loads` (N per node).
+    /// current inputs, with its outputs' `basis`.
     fn output_change_along(
         &mut self,
         x: &[Vector3<f64>],
-        loads: &[Vector3<f64>],
+        basis: &SummaryBasis,
         change: &Inputs,
         dx: &[Vector3<f64>],
     ) -> Result<OutputChange, SceneError> {
@@ -327,15 +356,7 @@ impl Scene {
             &mut dloads,
         )?;
         let net = self.geometry.net();
-        let summary = SummaryChange::compute(
-            net,
-            self.energy.law(),
-            self.energy.bending(),
-            x,
-            loads,
-            dx,
-            &dloads,
-        );
+        let summary = basis.change(x, dx, &dloads);
         // The force on the opening equals the applied load at equilibrium (the elastic forces
         // of a net sum to zero), and along the tangent the balance is kept: its change is the
         // change of the loads. Differentiated through the stiff twines at the opening instead,
