@@ -50,15 +50,22 @@ pub(crate) struct LinearPart {
 
 impl WarmStep {
     /// Builds the workspace (symbolic analysis of the Hessian pattern, ~15 ms on the paper
-    /// net); its Cholesky factor may take `allowed` bytes (the memory limit is `limit` bytes).
-    pub fn new(energy: &TotalEnergy, allowed: usize, limit: u64) -> Result<Self, SceneError> {
+    /// net); its Cholesky factor may take `allowed` bytes (the memory limit is `limit` bytes)
+    /// and is kept in `precision`.
+    pub fn new(
+        energy: &TotalEnergy,
+        allowed: usize,
+        limit: u64,
+        precision: Precision,
+    ) -> Result<Self, SceneError> {
         let p = energy.pattern();
         let mut factor =
             SparseCholesky::with_blocks_within(p.dim, &p.col_ptr, &p.row_idx, 3, allowed)
                 .map_err(|e| analysis_error(WORKSPACE, e, limit))?;
-        // A preconditioner: single precision halves a solve's memory traffic (~1.8× faster on
-        // the paper net); its ~1e-4 relative error is one more Krylov iteration at most.
-        factor.set_precision(Precision::Single);
+        // The storage the analysis checked against `allowed` is the double-precision one.
+        if precision == Precision::Single {
+            factor.set_precision(Precision::Single);
+        }
         Ok(WarmStep {
             corrector: Corrector::new(p.dim),
             linear: LinearPart {
@@ -127,6 +134,27 @@ impl<'a> Equilibrium<'a> {
             load_evaluations: 0,
             error: None,
         }
+    }
+}
+
+impl Equilibrium<'_> {
+    /// [`FactoredSystem::refactorise`] in double precision (a storage of its own beside the
+    /// warm steps' single-precision factor, allocated the first time: the caller counts
+    /// [`LinearPart::exact_bytes_to_allocate`] in its memory check): the tangents' factor of
+    /// the equilibrium, with which their Krylov solves converge to 1e-12 in one or two
+    /// products a column instead of five or six.
+    pub fn refactorise_exact(&mut self) -> Result<(), String> {
+        self.linear.factor.set_exact(true);
+        let result = self.refactorise();
+        self.linear.factor.set_exact(false);
+        result
+    }
+}
+
+impl LinearPart {
+    /// Bytes [`Equilibrium::refactorise_exact`] allocates the first time (0 after).
+    pub fn exact_bytes_to_allocate(&self) -> usize {
+        self.factor.exact_bytes_to_allocate()
     }
 }
 
@@ -243,13 +271,23 @@ impl BlockOperator for Equilibrium<'_> {
 }
 
 impl Scene {
-    /// Builds the warm steps' workspace if it is not yet, within the memory limit.
+    /// Builds the warm steps' workspace if it is not yet, within the memory limit, its kept
+    /// factor in single precision: a preconditioner, where single precision halves a solve's
+    /// memory traffic (~1.8× faster on the paper net) and its ~1e-4 relative error is one
+    /// more Krylov iteration at most.
     pub(super) fn ensure_warm_step(&mut self) -> Result<(), SceneError> {
+        self.ensure_warm_step_in(Precision::Single)
+    }
+
+    /// As [`Scene::ensure_warm_step`] with the kept factor in `precision` (the tangents'
+    /// workspaces of the displacements a mirror reverses, which only ever solve at an
+    /// equilibrium: double, so that their solves converge in a product or two).
+    pub(super) fn ensure_warm_step_in(&mut self, precision: Precision) -> Result<(), SceneError> {
         if self.warm.is_none() {
             let limit = limit_bytes(self.settings.memory_limit_mb);
             let allowed = self.memory.warm_allowance(limit, self.workspaces());
             self.memory.room_for_factor(WORKSPACE, allowed, limit)?;
-            self.warm = Some(WarmStep::new(&self.energy, allowed, limit)?);
+            self.warm = Some(WarmStep::new(&self.energy, allowed, limit, precision)?);
         }
         Ok(())
     }

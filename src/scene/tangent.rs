@@ -16,7 +16,7 @@ use super::budget::limit_bytes;
 use super::corrector::Equilibrium;
 use super::{Inputs, Scene, SceneError};
 use crate::model::Parity;
-use crate::solver::{BlockGmres, FactoredSystem, MAX_COLUMNS};
+use crate::solver::{BlockGmres, FactoredSystem, Precision, MAX_COLUMNS};
 use nalgebra::Vector3;
 
 /// Relative accuracy (2-norm) of the tangent's linear solve, near double precision: outputs
@@ -116,7 +116,11 @@ impl Scene {
     /// Runs `solve` with the unknowns of `parity` and their own warm-step workspace in
     /// `self.warm` (the reversed parts' are kept apart: `warm_odd`, `warm_odd_y`), then puts
     /// the even part back.
-    fn on_part<R>(&mut self, parity: Parity, solve: impl FnOnce(&mut Self) -> R) -> R {
+    fn on_part<R>(
+        &mut self,
+        parity: Parity,
+        solve: impl FnOnce(&mut Self) -> Result<R, SceneError>,
+    ) -> Result<R, SceneError> {
         let swap = |s: &mut Self| match parity {
             Parity::Even => {}
             Parity::Odd => std::mem::swap(&mut s.warm, &mut s.warm_odd),
@@ -124,7 +128,13 @@ impl Scene {
         };
         swap(self);
         self.energy.set_parity(parity);
-        let result = solve(self);
+        // The reversed parts' workspaces serve the tangents alone: their factors in double
+        // precision (formed at an equilibrium, one or two Krylov products a column).
+        let result = match parity {
+            Parity::Even => Ok(()),
+            Parity::Odd | Parity::OddInY => self.ensure_warm_step_in(Precision::Double),
+        }
+        .and_then(|()| solve(self));
         self.energy.set_parity(Parity::Even);
         swap(self);
         result
@@ -253,6 +263,15 @@ impl Scene {
         if new_block {
             needed = needed.saturating_add(BlockGmres::bytes_for(dim, columns, BLOCK_RESTART));
         }
+        // Under dead loads the factorised Hessian is the Jacobian itself: factorised exactly
+        // (double precision), the tangents converge in one or two products a column instead
+        // of five or six. Under loads that follow the net the factor lacks their coupling and
+        // the products are counted by it, not by the factor's precision; there the single
+        // precision one serves, and it stays the next warm step's fast preconditioner.
+        let exact = !self.loads.follow_the_net(inputs);
+        if let Some(warm) = self.warm.as_ref().filter(|_| exact) {
+            needed = needed.saturating_add(warm.linear.exact_bytes_to_allocate() as u64);
+        }
         let limit = limit_bytes(self.settings.memory_limit_mb);
         self.memory
             .room_for(BLOCK_WORKSPACE, needed, limit, self.workspaces())?;
@@ -289,9 +308,12 @@ impl Scene {
         let zero = vec![0.0; dim];
         system.linearise(&zero, 0.0);
         if !system.factorised() {
-            system
-                .refactorise()
-                .map_err(|e| SceneError::Config(format!("tangent: {e}")))?;
+            let factorised = if exact {
+                system.refactorise_exact()
+            } else {
+                system.refactorise()
+            };
+            factorised.map_err(|e| SceneError::Config(format!("tangent: {e}")))?;
             system.linear.equilibrium = Some(epoch);
         }
         let report = block.solve(&mut system, &rhs, &mut dz, rtol, TANGENT_PRODUCTS);
@@ -325,19 +347,23 @@ impl Scene {
         // fixed knots' motion exactly), so that δ answers soft forces only; solving for the
         // whole dx against the stiff pull of the moved first twines would need a relative
         // accuracy below what the soft modes can be resolved to.
-        let mut lift = self
-            .geometry
-            .opening_extension(x, change.opening_a, change.opening_b);
-        for ((l, m), &fixed) in lift.iter_mut().zip(&motion).zip(&self.geometry.net().fixed) {
-            if fixed {
-                *l = *m;
+        let mut lift = vec![Vector3::zeros(); n];
+        let mut b = vec![Vector3::zeros(); n];
+        if moves_opening {
+            lift = self
+                .geometry
+                .opening_extension(x, change.opening_a, change.opening_b);
+            for ((l, m), &fixed) in lift.iter_mut().zip(&motion).zip(&self.geometry.net().fixed) {
+                if fixed {
+                    *l = *m;
+                }
             }
+            // Without an opening change the lift is zero, and so are these products.
+            self.energy.add_stiffness_product(x, &lift, &mut b);
+            b.iter_mut().for_each(|f| *f = -*f);
+            self.loads
+                .add_motion_product(&self.geometry, x, inputs, &lift, true, &mut b)?;
         }
-        let mut stiff = vec![Vector3::zeros(); n];
-        self.energy.add_stiffness_product(x, &lift, &mut stiff);
-        let mut b: Vec<Vector3<f64>> = stiff.iter().map(|f| -f).collect();
-        self.loads
-            .add_motion_product(&self.geometry, x, inputs, &lift, true, &mut b)?;
         self.loads.add_input_derivative(
             &self.geometry,
             x,

@@ -5,21 +5,26 @@
 //! A supernodal structure is factorised by codend's own numeric factorisation
 //! (`supernodal_factor.rs`: 0.56–0.91× faer's time, no permutation of the matrix per call) and
 //! solved by codend's own triangular solves (`supernodal_solve.rs`: ~0.6× faer's on the paper
-//! net's half, where faer's per-supernode dispatch dominates); a simplicial one by faer.
+//! net's half, where faer's per-supernode dispatch dominates); a simplicial one by faer
+//! (`cholesky/faer_path.rs`, also the comparison path of the tests and benches). A factor kept
+//! in single precision (a preconditioner) can form exact, double-precision factorisations in
+//! a storage of its own beside it ([`SparseCholesky::set_exact`]: the tangents at an
+//! equilibrium).
 
 use super::supernodal_factor::{FactorPlan, FactorWork};
 use super::supernodal_solve::{dense_len, widest_supernode, SolveBuffers, SolvePlan};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
 };
 use faer::sparse::linalg::{amd, SupernodalThreshold};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::{Par, Side};
 use std::fmt;
+
+mod faer_path;
 
 /// A factorisation that failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,6 +88,14 @@ pub struct SparseCholesky {
     diagonal: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
     factor: Factor,
+    /// A double-precision factor beside a single-precision `factor`, for solves that must be
+    /// exact (the tangents at an equilibrium): allocated at the first factorisation asked in
+    /// it ([`SparseCholesky::set_exact`]), then kept.
+    exact: Option<Factor>,
+    /// Whether the factorisations go to `exact` (on a single-precision `factor`).
+    exact_wanted: bool,
+    /// Whether the last factorisation is the one in `exact`.
+    in_exact: bool,
     workspace: MemBuffer,
     /// Size of `workspace`, bytes.
     workspace_bytes: usize,
@@ -244,6 +257,9 @@ impl SparseCholesky {
             diagonal,
             symbolic,
             factor,
+            exact: None,
+            exact_wanted: false,
+            in_exact: false,
             workspace: MemBuffer::new(req),
             workspace_bytes: req.size_bytes(),
             factorised: false,
@@ -296,6 +312,11 @@ impl SparseCholesky {
             self.dim,
             &self.row_idx,
         );
+        let exact = if self.exact.is_some() {
+            self.exact_storage_bytes()
+        } else {
+            0
+        };
         match &self.factor {
             Factor::Double(..) => double,
             Factor::Single {
@@ -305,7 +326,56 @@ impl SparseCholesky {
                 ..
             } => double
                 .saturating_sub(factor.len() * std::mem::size_of::<f32>())
-                .saturating_add((matrix.len() + rhs.len()) * std::mem::size_of::<f32>()),
+                .saturating_add((matrix.len() + rhs.len()) * std::mem::size_of::<f32>())
+                .saturating_add(exact),
+        }
+    }
+
+    /// Bytes the double-precision factor beside a single-precision one takes: its values and
+    /// its solve's buffers.
+    fn exact_storage_bytes(&self) -> usize {
+        let dense = self.plan.as_ref().map_or(0, SolvePlan::dense_len);
+        self.symbolic
+            .len_val()
+            .saturating_mul(std::mem::size_of::<f64>())
+            .saturating_add(SolveBuffers::<f64>::bound_bytes(
+                self.dim,
+                MAX_COLUMNS,
+                dense,
+            ))
+    }
+
+    /// Bytes the next factorisation allocates if it is asked exact ([`SparseCholesky::set_exact`]):
+    /// the double-precision factor beside a single-precision one, the first time; else 0.
+    pub fn exact_bytes_to_allocate(&self) -> usize {
+        match (&self.factor, &self.exact) {
+            (Factor::Single { .. }, None) => self.exact_storage_bytes(),
+            _ => 0,
+        }
+    }
+
+    /// Whether the factorisations from now on are exact (double precision, in a storage of
+    /// their own beside a single-precision factor, allocated at the first: the caller checks
+    /// [`SparseCholesky::exact_bytes_to_allocate`] against its memory limit) or in the
+    /// factor's own precision. A solve uses the last factorisation, whichever it is.
+    pub fn set_exact(&mut self, exact: bool) {
+        self.exact_wanted = exact;
+    }
+
+    /// Whether the last factorisation is in double precision.
+    pub fn is_exact(&self) -> bool {
+        self.factorised && (self.in_exact || matches!(self.factor, Factor::Double(..)))
+    }
+
+    /// Chooses the storage of a factorisation about to be formed (allocating the exact one the
+    /// first time it is asked).
+    fn choose_storage(&mut self) {
+        self.in_exact = self.exact_wanted && matches!(self.factor, Factor::Single { .. });
+        if self.in_exact && self.exact.is_none() {
+            self.exact = Some(Factor::Double(
+                vec![0.0; self.symbolic.len_val()],
+                SolveBuffers::new(self.plan.as_ref(), self.dim, MAX_COLUMNS),
+            ));
         }
     }
 
@@ -329,6 +399,8 @@ impl SparseCholesky {
                 buffers: SolveBuffers::new(self.plan.as_ref(), self.dim, MAX_COLUMNS),
             },
         };
+        self.exact = None;
+        self.in_exact = false;
         self.factorised = false;
     }
 
@@ -361,11 +433,12 @@ impl SparseCholesky {
     /// on a supernodal structure (`supernodal_factor.rs`), faer's otherwise.
     pub fn factorise(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
         self.factorised = false;
+        self.choose_storage();
         let (Some(plan), Some((numeric, work))) = (&self.plan, &mut self.numeric) else {
             return self.factorise_by_faer(values);
         };
         let stack = MemStack::new(&mut self.workspace);
-        let ok = match &mut self.factor {
+        let ok = match active(&mut self.factor, &mut self.exact, self.in_exact) {
             Factor::Double(factor, buffers) => {
                 buffers.factorise(plan, numeric, work, values, factor, stack)
             }
@@ -375,63 +448,6 @@ impl SparseCholesky {
         };
         if !ok {
             return Err(CholeskyError::NotPositiveDefinite);
-        }
-        self.factorised = true;
-        Ok(())
-    }
-
-    /// As [`SparseCholesky::factorise`], by faer's own numeric factorisation (what codend's
-    /// is measured and checked against, and what a simplicial structure always takes).
-    pub fn factorise_by_faer(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
-        self.factorised = false;
-        let pattern = SymbolicSparseColMatRef::new_checked(
-            self.dim,
-            self.dim,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
-        let stack = MemStack::new(&mut self.workspace);
-        let ok = match &mut self.factor {
-            Factor::Double(factor, _) => self
-                .symbolic
-                .factorize_numeric_llt(
-                    factor,
-                    SparseColMatRef::new(pattern, values),
-                    Side::Lower,
-                    LltRegularization::default(),
-                    Par::Seq,
-                    stack,
-                    Default::default(),
-                )
-                .is_ok(),
-            Factor::Single { factor, matrix, .. } => {
-                for (m, v) in matrix.iter_mut().zip(values) {
-                    *m = *v as f32;
-                }
-                self.symbolic
-                    .factorize_numeric_llt(
-                        factor,
-                        SparseColMatRef::new(pattern, matrix),
-                        Side::Lower,
-                        LltRegularization::default(),
-                        Par::Seq,
-                        stack,
-                        Default::default(),
-                    )
-                    .is_ok()
-            }
-        };
-        if !ok {
-            return Err(CholeskyError::NotPositiveDefinite);
-        }
-        if let Some(plan) = &self.plan {
-            match &mut self.factor {
-                Factor::Double(factor, buffers) => buffers.factorised(plan, factor),
-                Factor::Single {
-                    factor, buffers, ..
-                } => buffers.factorised(plan, factor),
-            }
         }
         self.factorised = true;
         Ok(())
@@ -455,7 +471,7 @@ impl SparseCholesky {
     pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) {
         self.check_solve(rhs, columns);
         if let (Some(plan), Some(perm)) = (&self.plan, self.symbolic.perm()) {
-            match &mut self.factor {
+            match active(&mut self.factor, &mut self.exact, self.in_exact) {
                 Factor::Double(factor, buffers) => {
                     buffers.solve(plan, factor, perm.arrays(), rhs, columns)
                 }
@@ -465,13 +481,6 @@ impl SparseCholesky {
             }
             return;
         }
-        self.faer_solve(rhs, columns);
-    }
-
-    /// As [`SparseCholesky::solve_columns_in_place`], by faer's own solve (what a supernodal
-    /// factor's solve is measured and checked against; a simplicial one always takes it).
-    pub fn solve_columns_by_faer(&mut self, rhs: &mut [f64], columns: usize) {
-        self.check_solve(rhs, columns);
         self.faer_solve(rhs, columns);
     }
 
@@ -485,38 +494,18 @@ impl SparseCholesky {
             self.dim
         );
     }
+}
 
-    /// faer's solve, the contract checked.
-    fn faer_solve(&mut self, rhs: &mut [f64], columns: usize) {
-        let stack = MemStack::new(&mut self.workspace);
-        match &mut self.factor {
-            Factor::Double(factor, _) => LltRef::<'_, usize, f64>::new(&self.symbolic, factor)
-                .solve_in_place_with_conj(
-                    Conj::No,
-                    MatMut::from_column_major_slice_mut(rhs, self.dim, columns),
-                    Par::Seq,
-                    stack,
-                ),
-            Factor::Single {
-                factor,
-                rhs: single,
-                ..
-            } => {
-                let single = &mut single[..rhs.len()];
-                for (s, r) in single.iter_mut().zip(rhs.iter()) {
-                    *s = *r as f32;
-                }
-                LltRef::<'_, usize, f32>::new(&self.symbolic, factor).solve_in_place_with_conj(
-                    Conj::No,
-                    MatMut::from_column_major_slice_mut(single, self.dim, columns),
-                    Par::Seq,
-                    stack,
-                );
-                for (r, s) in rhs.iter_mut().zip(single.iter()) {
-                    *r = *s as f64;
-                }
-            }
-        }
+/// The storage of the last factorisation: the exact one beside a single-precision factor when
+/// it went there, else the factor's own.
+fn active<'a>(
+    factor: &'a mut Factor,
+    exact: &'a mut Option<Factor>,
+    in_exact: bool,
+) -> &'a mut Factor {
+    match exact {
+        Some(e) if in_exact => e,
+        _ => factor,
     }
 }
 

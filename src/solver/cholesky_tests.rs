@@ -258,3 +258,42 @@ fn the_supernodal_factorisation_agrees_with_faer() {
         );
     }
 }
+
+/// An exact factorisation asked of a single-precision factor (`set_exact`) is the
+/// double-precision factor's, bit for bit, in its own storage (counted in `bytes` once
+/// allocated); the next one not asked exact is the single-precision factor's again, bit for
+/// bit, and the storage stays for the next exact one.
+#[test]
+fn an_exact_factorisation_beside_a_single_precision_factor_is_the_double_one() {
+    let (dim, col_ptr, row_idx, values) = grid_of_blocks(12);
+    let mut double = supernodal(dim, &col_ptr, &row_idx, Precision::Double);
+    let mut single = supernodal(dim, &col_ptr, &row_idx, Precision::Single);
+    let mut both = supernodal(dim, &col_ptr, &row_idx, Precision::Single);
+    let other: Vec<f64> = values.iter().map(|v| v * 1.5 + 0.01).collect();
+    let b: Vec<f64> = (0..dim).map(|k| ((k * 7 + 3) as f64).sin()).collect();
+    let solve = |chol: &mut SparseCholesky| {
+        let mut x = b.clone();
+        chol.solve_in_place(&mut x);
+        x
+    };
+    double.factorise(&values).unwrap();
+    single.factorise(&other).unwrap();
+    let (bytes, extra) = (both.bytes(), both.exact_bytes_to_allocate());
+    assert!(extra > 0);
+    both.set_exact(true);
+    both.factorise(&values).unwrap();
+    both.set_exact(false);
+    assert!(both.is_exact());
+    assert_eq!(both.bytes(), bytes + extra);
+    assert_eq!(both.exact_bytes_to_allocate(), 0);
+    assert_eq!(solve(&mut both), solve(&mut double));
+    both.factorise(&other).unwrap();
+    assert!(!both.is_exact());
+    assert_eq!(solve(&mut both), solve(&mut single));
+    // faer's factorisation goes to the same storage.
+    both.set_exact(true);
+    both.factorise_by_faer(&values).unwrap();
+    double.factorise_by_faer(&values).unwrap();
+    assert_eq!(solve(&mut both), solve(&mut double));
+    assert_eq!(both.bytes(), bytes + extra);
+}
