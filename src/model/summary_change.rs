@@ -57,8 +57,6 @@ pub struct SummaryBasis {
     /// on every node (fixed ones too: they move along an opening change), minus the loads
     /// on the free ones.
     gradient: Vec<Vector3<f64>>,
-    /// Whether each node is free (carries its load in the energy).
-    free: Vec<bool>,
 }
 
 impl SummaryBasis {
@@ -122,19 +120,19 @@ impl SummaryBasis {
             furthest,
             widest,
             gradient,
-            free: net.fixed.iter().map(|&fixed| !fixed).collect(),
         })
     }
 
     /// Bytes it holds (for the memory limit).
     pub fn bytes(&self) -> u64 {
-        (self.gradient.len() * (std::mem::size_of::<Vector3<f64>>() + 1)) as u64
+        (self.gradient.len() * std::mem::size_of::<Vector3<f64>>()) as u64
     }
 
-    /// The change along the tangent `dx` (m per node) at the equilibrium `positions` (m) the
-    /// basis was computed at, with the loads' change `dloads` (N per node).
+    /// The change along the tangent `dx` (m per node) at the equilibrium `positions` (m) of
+    /// `net` the basis was computed at, with the loads' change `dloads` (N per node).
     pub fn change(
         &self,
+        net: &Net,
         positions: &[Vector3<f64>],
         dx: &[Vector3<f64>],
         dloads: &[Vector3<f64>],
@@ -144,8 +142,8 @@ impl SummaryBasis {
         energy -= positions
             .iter()
             .zip(dloads)
-            .zip(&self.free)
-            .filter(|(_, &free)| free)
+            .zip(&net.fixed)
+            .filter(|(_, &fixed)| !fixed)
             .map(|((p, d), _)| d.dot(p))
             .sum::<f64>();
         let (p, r) = (

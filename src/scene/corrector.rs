@@ -135,9 +135,7 @@ impl<'a> Equilibrium<'a> {
             error: None,
         }
     }
-}
 
-impl Equilibrium<'_> {
     /// [`FactoredSystem::refactorise`] in double precision (a storage of its own beside the
     /// warm steps' single-precision factor, allocated the first time: the caller counts
     /// [`LinearPart::exact_bytes_to_allocate`] in its memory check): the tangents' factor of

@@ -356,7 +356,7 @@ impl Scene {
             &mut dloads,
         )?;
         let net = self.geometry.net();
-        let summary = basis.change(x, dx, &dloads);
+        let summary = basis.change(net, x, dx, &dloads);
         // The force on the opening equals the applied load at equilibrium (the elastic forces
         // of a net sum to zero), and along the tangent the balance is kept: its change is the
         // change of the loads. Differentiated through the stiff twines at the opening instead,

@@ -347,6 +347,7 @@ impl Scene {
         // fixed knots' motion exactly), so that δ answers soft forces only; solving for the
         // whole dx against the stiff pull of the moved first twines would need a relative
         // accuracy below what the soft modes can be resolved to.
+        // Without an opening change the lift is zero, and so are its products.
         let mut lift = vec![Vector3::zeros(); n];
         let mut b = vec![Vector3::zeros(); n];
         if moves_opening {
@@ -358,7 +359,6 @@ impl Scene {
                     *l = *m;
                 }
             }
-            // Without an opening change the lift is zero, and so are these products.
             self.energy.add_stiffness_product(x, &lift, &mut b);
             b.iter_mut().for_each(|f| *f = -*f);
             self.loads
