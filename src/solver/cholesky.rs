@@ -3,7 +3,7 @@
 //! numeric factorisation and solve reuses the preallocated factor storage and workspace, so
 //! the Newton loop does not allocate. Runs sequentially: inside an FMU the host owns the threads.
 //! A supernodal structure is factorised by codend's own numeric factorisation
-//! (`supernodal_factor.rs`: 0.56–0.91× faer's time, no permutation of the matrix per call) and
+//! (`supernodal_factor.rs`: 0.56–0.85× faer's time, no permutation of the matrix per call) and
 //! solved by codend's own triangular solves (`supernodal_solve.rs`: ~0.6× faer's on the paper
 //! net's half, where faer's per-supernode dispatch dominates); a simplicial one by faer
 //! (`cholesky/faer_path.rs`, also the comparison path of the tests and benches). A factor kept

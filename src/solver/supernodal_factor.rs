@@ -413,8 +413,9 @@ fn panel<T: FactorScalar>(block: &mut [T], w: usize, ld: usize, stack: &mut MemS
 }
 
 /// `x ← combine(x, Σ_k c_k c_k[0])` elementwise over the columns `c_k = column(k)`, `k <
-/// count` (each as long as `x`), four at a time: one pass over `x` for four of them.
-/// `combine` is an addition or a subtraction.
+/// count` (each as long as `x`), four at a time and the last one to three together: one
+/// pass over `x` for up to four of them (a descendant one knot wide, three columns, is the
+/// commonest update and takes one pass). `combine` is an addition or a subtraction.
 #[inline(always)]
 fn multiply_combine<'a, T: FactorScalar + 'a>(
     x: &mut [T],
@@ -422,22 +423,44 @@ fn multiply_combine<'a, T: FactorScalar + 'a>(
     column: impl Fn(usize) -> &'a [T],
     combine: impl Fn(T, T) -> T,
 ) {
+    let n = x.len();
     let mut k = 0;
     while k + 4 <= count {
-        let (c0, c1, c2, c3) = (column(k), column(k + 1), column(k + 2), column(k + 3));
+        let (c0, c1, c2, c3) = (
+            &column(k)[..n],
+            &column(k + 1)[..n],
+            &column(k + 2)[..n],
+            &column(k + 3)[..n],
+        );
         let (a0, a1, a2, a3) = (c0[0], c1[0], c2[0], c3[0]);
-        for ((((t, &l0), &l1), &l2), &l3) in x.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-            *t = combine(*t, (l0 * a0 + l1 * a1) + (l2 * a2 + l3 * a3));
+        for i in 0..n {
+            x[i] = combine(x[i], (c0[i] * a0 + c1[i] * a1) + (c2[i] * a2 + c3[i] * a3));
         }
         k += 4;
     }
-    while k < count {
-        let c0 = column(k);
-        let a0 = c0[0];
-        for (t, &l0) in x.iter_mut().zip(c0) {
-            *t = combine(*t, l0 * a0);
+    match count - k {
+        3 => {
+            let (c0, c1, c2) = (&column(k)[..n], &column(k + 1)[..n], &column(k + 2)[..n]);
+            let (a0, a1, a2) = (c0[0], c1[0], c2[0]);
+            for i in 0..n {
+                x[i] = combine(x[i], (c0[i] * a0 + c1[i] * a1) + c2[i] * a2);
+            }
         }
-        k += 1;
+        2 => {
+            let (c0, c1) = (&column(k)[..n], &column(k + 1)[..n]);
+            let (a0, a1) = (c0[0], c1[0]);
+            for i in 0..n {
+                x[i] = combine(x[i], c0[i] * a0 + c1[i] * a1);
+            }
+        }
+        1 => {
+            let c0 = &column(k)[..n];
+            let a0 = c0[0];
+            for i in 0..n {
+                x[i] = combine(x[i], c0[i] * a0);
+            }
+        }
+        _ => {}
     }
 }
 
