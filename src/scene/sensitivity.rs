@@ -11,7 +11,7 @@
 //! one-sided ones.
 
 use super::shape::ShapeChange;
-use super::tangent::TANGENT_RTOL;
+use super::tangent::{Tangent, TANGENT_RTOL};
 use super::{Inputs, Scene, SceneError};
 use crate::model::SummaryBasis;
 use nalgebra::Vector3;
@@ -321,40 +321,32 @@ impl Scene {
             }
             let units: Vec<Inputs> = group.iter().map(|&j| Sensitivities::unit(j)).collect();
             let tangents = self.tangents_at(x, inputs, &units, TANGENT_RTOL)?;
-            for ((&j, unit), dx) in group.iter().zip(&units).zip(tangents) {
-                let outputs = self.output_change_along(x, basis, unit, &dx)?.values();
-                columns.push((j, outputs, dx));
+            for ((&j, unit), tangent) in group.iter().zip(&units).zip(tangents) {
+                let outputs = self.output_change_along(x, basis, unit, &tangent)?.values();
+                columns.push((j, outputs, tangent.dx));
             }
         }
         Ok(columns)
     }
 
-    /// The outputs' change along the tangent `dx` of `change` at the equilibrium `x` of the
-    /// current inputs, with its outputs' `basis`.
+    /// The outputs' change along the `tangent` of `change` at the equilibrium `x` of the
+    /// current inputs, with its outputs' `basis`: the loads change by their direct change
+    /// (kept with the tangent, as its right-hand side had it) and their change with the motion.
     fn output_change_along(
         &mut self,
         x: &[Vector3<f64>],
         basis: &SummaryBasis,
         change: &Inputs,
-        dx: &[Vector3<f64>],
+        tangent: &Tangent,
     ) -> Result<OutputChange, SceneError> {
         let inputs = self.state.inputs;
-        let n = x.len();
-        let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
-        let (_, dradial) = self
-            .geometry
-            .opening_motion(change.opening_a, change.opening_b);
-        let mut dloads = vec![Vector3::zeros(); n];
+        let dx = &tangent.dx[..];
+        let mut dloads = vec![Vector3::zeros(); x.len()];
         self.loads
             .add_motion_product(&self.geometry, x, &inputs, dx, true, &mut dloads)?;
-        self.loads.add_input_derivative(
-            &self.geometry,
-            x,
-            &inputs,
-            change,
-            moves_opening.then_some(&dradial[..]),
-            &mut dloads,
-        )?;
+        for (d, direct) in dloads.iter_mut().zip(&tangent.direct_loads) {
+            *d += direct;
+        }
         let net = self.geometry.net();
         let summary = basis.change(net, x, dx, &dloads);
         // The force on the opening equals the applied load at equilibrium (the elastic forces

@@ -35,6 +35,15 @@ const BLOCK_RESTART: usize = 20;
 /// What the memory messages call the block solves' workspace.
 const BLOCK_WORKSPACE: &str = "the sensitivities' Krylov workspace (the tangents at once)";
 
+/// A tangent of the sensitivities: the motion `dx` of every node (m per unit of the change)
+/// and the direct change of the loads `∂f/∂p dp` its right-hand side was built from (N per
+/// node, fixed rows zero), which the outputs' change needs again.
+#[derive(Clone, Debug)]
+pub(super) struct Tangent {
+    pub dx: Vec<Vector3<f64>>,
+    pub direct_loads: Vec<Vector3<f64>>,
+}
+
 impl Scene {
     /// `dx = (dx/dp) change`: the first-order motion of every node (m; fixed ones on the
     /// opening) at the current equilibrium when the inputs change by `change` (a difference of
@@ -149,7 +158,7 @@ impl Scene {
         change: &Inputs,
         rtol: f64,
     ) -> Result<Vec<Vector3<f64>>, SceneError> {
-        let (lift, b) = self.tangent_rhs(x, inputs, change)?;
+        let (lift, b, _) = self.tangent_rhs(x, inputs, change)?;
         self.ensure_warm_step()?;
         let warm = self.warm.as_mut().expect("built above");
         // Preconditioned by a factorisation of this equilibrium itself (formed now unless the
@@ -195,17 +204,23 @@ impl Scene {
     /// The tangents for several `changes` at once, at the current equilibrium's reduction
     /// (folded: each change's flow across a mirror's plane solved on the displacements that
     /// mirror reverses and added, as in [`Scene::tangent_at`]), to relative accuracy `rtol`.
-    /// One lockstep Krylov solve per part for all changes (`solver::BlockGmres`).
+    /// One lockstep Krylov solve per part for all changes (`solver::BlockGmres`). Each with
+    /// the direct change of the loads `∂f/∂p dp` (N per node, fixed rows zero) its right-hand
+    /// side was built from, for the outputs' change.
     pub(super) fn tangents_at(
         &mut self,
         x: &[Vector3<f64>],
         inputs: &Inputs,
         changes: &[Inputs],
         rtol: f64,
-    ) -> Result<Vec<Vec<Vector3<f64>>>, SceneError> {
+    ) -> Result<Vec<Tangent>, SceneError> {
         let split: Vec<Vec<(Parity, Inputs)>> =
             changes.iter().map(|c| self.parity_parts(c)).collect();
-        let mut dx = vec![vec![Vector3::zeros(); x.len()]; changes.len()];
+        let zero = Tangent {
+            dx: vec![Vector3::zeros(); x.len()],
+            direct_loads: vec![Vector3::zeros(); x.len()],
+        };
+        let mut dx = vec![zero; changes.len()];
         for parity in [Parity::Even, Parity::Odd, Parity::OddInY] {
             let part: Vec<Inputs> = split
                 .iter()
@@ -221,7 +236,10 @@ impl Scene {
             }
             let d = self.on_part(parity, |s| s.tangents_of_half(x, inputs, &part, rtol))?;
             for (a, b) in dx.iter_mut().zip(d) {
-                for (ai, bi) in a.iter_mut().zip(&b) {
+                for (ai, bi) in a.dx.iter_mut().zip(&b.dx) {
+                    *ai += bi;
+                }
+                for (ai, bi) in a.direct_loads.iter_mut().zip(&b.direct_loads) {
                     *ai += bi;
                 }
             }
@@ -241,15 +259,19 @@ impl Scene {
         inputs: &Inputs,
         changes: &[Inputs],
         rtol: f64,
-    ) -> Result<Vec<Vec<Vector3<f64>>>, SceneError> {
+    ) -> Result<Vec<Tangent>, SceneError> {
         assert!(changes.len() <= MAX_COLUMNS, "{} changes", changes.len());
         let dim = self.energy.dim();
         let n = x.len();
         let wanted: Vec<usize> = (0..changes.len())
             .filter(|&j| changes[j] != Inputs::no_change())
             .collect();
+        let zero = Tangent {
+            dx: vec![Vector3::zeros(); n],
+            direct_loads: vec![Vector3::zeros(); n],
+        };
         if wanted.is_empty() {
-            return Ok(vec![vec![Vector3::zeros(); n]; changes.len()]);
+            return Ok(vec![zero; changes.len()]);
         }
         self.ensure_warm_step()?;
         let columns = wanted.len();
@@ -257,9 +279,9 @@ impl Scene {
             .warm
             .as_ref()
             .is_some_and(|w| w.block.as_ref().is_none_or(|b| b.columns() < columns));
-        // This call's columns (right-hand sides and solutions of the unknowns, lifts and
-        // tangents of the nodes), and the lockstep workspace if it is built now.
-        let mut needed = (changes.len() * (2 * dim + 6 * n) * std::mem::size_of::<f64>()) as u64;
+        // This call's columns (right-hand sides and solutions of the unknowns, lifts, tangents
+        // and direct load changes of the nodes), and the lockstep workspace if it is built now.
+        let mut needed = (changes.len() * (2 * dim + 9 * n) * std::mem::size_of::<f64>()) as u64;
         if new_block {
             needed = needed.saturating_add(BlockGmres::bytes_for(dim, columns, BLOCK_RESTART));
         }
@@ -276,13 +298,15 @@ impl Scene {
         self.memory
             .room_for(BLOCK_WORKSPACE, needed, limit, self.workspaces())?;
         let mut lifts = Vec::with_capacity(columns);
+        let mut directs = Vec::with_capacity(columns);
         let mut rhs = vec![0.0; dim * columns];
         for (&j, column) in wanted.iter().zip(rhs.chunks_mut(dim.max(1))) {
-            let (lift, b) = self.tangent_rhs(x, inputs, &changes[j])?;
+            let (lift, b, direct) = self.tangent_rhs(x, inputs, &changes[j])?;
             self.energy.gather(&b, 1.0, column);
             lifts.push(lift);
+            directs.push(direct);
         }
-        let mut dx = vec![vec![Vector3::zeros(); n]; changes.len()];
+        let mut dx = vec![zero; changes.len()];
         self.energy.set_reference(x);
         let epoch = self.epoch;
         let warm = self.warm.as_mut().expect("built above");
@@ -323,21 +347,31 @@ impl Scene {
         if !report.converged {
             return Err(unconverged(report.products));
         }
-        for ((&j, lift), d) in wanted.iter().zip(lifts).zip(dz.chunks(dim.max(1))) {
-            dx[j] = self.add_scattered(lift, d);
+        for (((&j, lift), direct), d) in wanted
+            .iter()
+            .zip(lifts)
+            .zip(directs)
+            .zip(dz.chunks(dim.max(1)))
+        {
+            dx[j] = Tangent {
+                dx: self.add_scattered(lift, d),
+                direct_loads: direct,
+            };
         }
         Ok(dx)
     }
 
     /// The lift of `change` (the opening's motion carried smoothly into the net, the fixed
-    /// knots' exactly) and the right-hand side `b = −(H_el − ∂f/∂x) lift + ∂f/∂p dp` per node
-    /// (free rows) of the tangent's linear system for `δ = dx − lift`.
+    /// knots' exactly), the right-hand side `b = −(H_el − ∂f/∂x) lift + ∂f/∂p dp` per node
+    /// (free rows) of the tangent's linear system for `δ = dx − lift`, and its direct part
+    /// `∂f/∂p dp` (N per node, fixed rows zero).
+    #[allow(clippy::type_complexity)]
     fn tangent_rhs(
         &mut self,
         x: &[Vector3<f64>],
         inputs: &Inputs,
         change: &Inputs,
-    ) -> Result<(Vec<Vector3<f64>>, Vec<Vector3<f64>>), SceneError> {
+    ) -> Result<(Vec<Vector3<f64>>, Vec<Vector3<f64>>, Vec<Vector3<f64>>), SceneError> {
         let n = x.len();
         let moves_opening = change.opening_a != 0.0 || change.opening_b != 0.0;
         let (motion, dradial) = self
@@ -364,15 +398,19 @@ impl Scene {
             self.loads
                 .add_motion_product(&self.geometry, x, inputs, &lift, true, &mut b)?;
         }
+        let mut direct = vec![Vector3::zeros(); n];
         self.loads.add_input_derivative(
             &self.geometry,
             x,
             inputs,
             change,
             moves_opening.then_some(&dradial[..]),
-            &mut b,
+            &mut direct,
         )?;
-        Ok((lift, b))
+        for (bi, d) in b.iter_mut().zip(&direct) {
+            *bi += d;
+        }
+        Ok((lift, b, direct))
     }
 
     /// `lift + δ` with `δ` scattered from the unknowns `dz`.
