@@ -44,6 +44,26 @@ pub(super) struct Tangent {
     pub direct_loads: Vec<Vector3<f64>>,
 }
 
+impl Tangent {
+    /// The tangent of no change, on a net of `n` nodes.
+    fn zero(n: usize) -> Self {
+        Tangent {
+            dx: vec![Vector3::zeros(); n],
+            direct_loads: vec![Vector3::zeros(); n],
+        }
+    }
+
+    /// Adds `other` (another part of the same change).
+    fn add(&mut self, other: &Tangent) {
+        for (a, b) in self.dx.iter_mut().zip(&other.dx) {
+            *a += b;
+        }
+        for (a, b) in self.direct_loads.iter_mut().zip(&other.direct_loads) {
+            *a += b;
+        }
+    }
+}
+
 impl Scene {
     /// `dx = (dx/dp) change`: the first-order motion of every node (m; fixed ones on the
     /// opening) at the current equilibrium when the inputs change by `change` (a difference of
@@ -216,11 +236,7 @@ impl Scene {
     ) -> Result<Vec<Tangent>, SceneError> {
         let split: Vec<Vec<(Parity, Inputs)>> =
             changes.iter().map(|c| self.parity_parts(c)).collect();
-        let zero = Tangent {
-            dx: vec![Vector3::zeros(); x.len()],
-            direct_loads: vec![Vector3::zeros(); x.len()],
-        };
-        let mut dx = vec![zero; changes.len()];
+        let mut tangents = vec![Tangent::zero(x.len()); changes.len()];
         for parity in [Parity::Even, Parity::Odd, Parity::OddInY] {
             let part: Vec<Inputs> = split
                 .iter()
@@ -235,16 +251,11 @@ impl Scene {
                 continue;
             }
             let d = self.on_part(parity, |s| s.tangents_of_half(x, inputs, &part, rtol))?;
-            for (a, b) in dx.iter_mut().zip(d) {
-                for (ai, bi) in a.dx.iter_mut().zip(&b.dx) {
-                    *ai += bi;
-                }
-                for (ai, bi) in a.direct_loads.iter_mut().zip(&b.direct_loads) {
-                    *ai += bi;
-                }
+            for (a, b) in tangents.iter_mut().zip(&d) {
+                a.add(b);
             }
         }
-        Ok(dx)
+        Ok(tangents)
     }
 
     /// The tangents for several `changes` (at most [`MAX_COLUMNS`]) on the unknowns as the
@@ -266,12 +277,8 @@ impl Scene {
         let wanted: Vec<usize> = (0..changes.len())
             .filter(|&j| changes[j] != Inputs::no_change())
             .collect();
-        let zero = Tangent {
-            dx: vec![Vector3::zeros(); n],
-            direct_loads: vec![Vector3::zeros(); n],
-        };
         if wanted.is_empty() {
-            return Ok(vec![zero; changes.len()]);
+            return Ok(vec![Tangent::zero(n); changes.len()]);
         }
         self.ensure_warm_step()?;
         let columns = wanted.len();
@@ -306,7 +313,7 @@ impl Scene {
             lifts.push(lift);
             directs.push(direct);
         }
-        let mut dx = vec![zero; changes.len()];
+        let mut tangents = vec![Tangent::zero(n); changes.len()];
         self.energy.set_reference(x);
         let epoch = self.epoch;
         let warm = self.warm.as_mut().expect("built above");
@@ -353,12 +360,12 @@ impl Scene {
             .zip(directs)
             .zip(dz.chunks(dim.max(1)))
         {
-            dx[j] = Tangent {
+            tangents[j] = Tangent {
                 dx: self.add_scattered(lift, d),
                 direct_loads: direct,
             };
         }
-        Ok(dx)
+        Ok(tangents)
     }
 
     /// The lift of `change` (the opening's motion carried smoothly into the net, the fixed
