@@ -25,6 +25,7 @@ use faer::{Par, Side};
 use std::fmt;
 
 mod faer_path;
+mod lu;
 
 /// A factorisation that failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,6 +107,8 @@ pub struct SparseCholesky {
     /// codend's own numeric factorisation's plan and scratch (`supernodal_factor.rs`), with
     /// the solve's plan; without it faer factorises.
     numeric: Option<(FactorPlan, FactorWork)>,
+    /// The upper factor of an LU (`cholesky/lu.rs`), when one has been formed.
+    upper: lu::Upper,
 }
 
 /// The numeric factor, in double precision, or in single precision with its conversion
@@ -265,6 +268,7 @@ impl SparseCholesky {
             factorised: false,
             plan,
             numeric,
+            upper: lu::Upper::default(),
         })
     }
 
@@ -317,6 +321,7 @@ impl SparseCholesky {
         } else {
             0
         };
+        let double = double.saturating_add(self.lu_bytes());
         match &self.factor {
             Factor::Double(..) => double,
             Factor::Single {
@@ -402,6 +407,7 @@ impl SparseCholesky {
         self.exact = None;
         self.in_exact = false;
         self.factorised = false;
+        self.upper.active = false;
     }
 
     /// Positions of the diagonal entries in the values array.
@@ -433,6 +439,7 @@ impl SparseCholesky {
     /// on a supernodal structure (`supernodal_factor.rs`), faer's otherwise.
     pub fn factorise(&mut self, values: &[f64]) -> Result<(), CholeskyError> {
         self.factorised = false;
+        self.upper.active = false;
         self.choose_storage();
         let (Some(plan), Some((numeric, work))) = (&self.plan, &mut self.numeric) else {
             return self.factorise_by_faer(values);
@@ -470,6 +477,9 @@ impl SparseCholesky {
     /// [`MAX_COLUMNS`], or if `rhs` is not `dim × columns` long (caller bugs).
     pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) {
         self.check_solve(rhs, columns);
+        if self.upper.active {
+            return self.solve_lu(rhs, columns);
+        }
         if let (Some(plan), Some(perm)) = (&self.plan, self.symbolic.perm()) {
             match active(&mut self.factor, &mut self.exact, self.in_exact) {
                 Factor::Double(factor, buffers) => {

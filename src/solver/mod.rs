@@ -20,6 +20,7 @@ mod newton_krylov;
 mod pcg;
 mod shifted;
 mod supernodal_factor;
+mod supernodal_lu;
 mod supernodal_solve;
 
 pub use block_gmres::{BlockGmres, BlockOperator, BlockReport};

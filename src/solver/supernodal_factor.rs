@@ -39,7 +39,7 @@ const DENSE_PANEL_WIDTH: usize = 24;
 pub struct FactorPlan {
     /// For each stored entry of the matrix (lower triangle, pattern order), its position
     /// among the factor's values.
-    assembly: Vec<u32>,
+    pub(super) assembly: Vec<u32>,
     /// The supernode of each column, in the factor's order.
     owner: Vec<u32>,
 }
@@ -238,6 +238,50 @@ impl<T: FactorScalar> pulp::WithSimd for Factorise<'_, T> {
         for (&p, &v) in plan.assembly.iter().zip(values) {
             factor[p as usize] = T::from_f64(v);
         }
+        plan.left_looking(
+            solve,
+            work,
+            &mut CholeskyKernel {
+                factor,
+                scratch: (scratch, dense),
+                stack,
+            },
+        )
+    }
+}
+
+/// What a left-looking factorisation does at each supernode: subtract the update of each
+/// descendant, then factorise the panel (a Cholesky factor's, or an LU's two).
+pub(super) trait Kernel {
+    /// Subtracts the update of descendant `dn`, whose rows from `position` on are applied,
+    /// from the supernode whose values start at `values` (columns `start..start + w`, leading
+    /// dimension `ld`); returns how many of its rows fell in the columns.
+    fn update(
+        &mut self,
+        solve: &SolvePlan,
+        dn: &Supernode,
+        position: usize,
+        work: &mut FactorWork,
+        values: usize,
+        shape: (usize, usize, usize),
+    ) -> usize;
+
+    /// Factorises the panel of the supernode whose values start at `values` (`w` columns,
+    /// leading dimension `ld`); `false` at a pivot it refuses.
+    fn panel(&mut self, values: usize, w: usize, ld: usize) -> bool;
+}
+
+impl FactorPlan {
+    /// The left-looking loop: each supernode in order takes the updates of the descendants on
+    /// its list (CHOLMOD's linked lists), then its panel is factorised and it joins the list of
+    /// the supernode that owns its next row. `false` where `kernel` refuses a panel.
+    #[inline(always)]
+    pub(super) fn left_looking(
+        &self,
+        solve: &SolvePlan,
+        work: &mut FactorWork,
+        kernel: &mut impl Kernel,
+    ) -> bool {
         work.head.fill(NONE);
         for (s, sn) in solve.supernodes.iter().enumerate() {
             let (start, w) = (sn.start as usize, sn.ncols as usize);
@@ -249,48 +293,79 @@ impl<T: FactorScalar> pulp::WithSimd for Factorise<'_, T> {
             for (r, &i) in rows.iter().enumerate() {
                 work.relative[i as usize] = (w + r) as u32;
             }
-            let (before, rest) = factor.split_at_mut(sn.values);
-            let block = &mut rest[..ld * w];
             let mut d = work.head[s];
             while d != NONE {
                 let next = work.next[d as usize];
                 let dn = &solve.supernodes[d as usize];
                 let position = work.position[d as usize] as usize;
-                let applied = update(
-                    solve,
-                    dn,
-                    position,
-                    work,
-                    before,
-                    (start, w, ld),
-                    block,
-                    (&mut *scratch, &mut *dense),
-                );
-                plan.relink(work, d, dn, solve, applied);
+                let applied = kernel.update(solve, dn, position, work, sn.values, (start, w, ld));
+                self.relink(work, d, dn, solve, applied);
                 d = next;
             }
-            if !panel(block, w, ld, stack) {
+            if !kernel.panel(sn.values, w, ld) {
                 return false;
             }
             work.position[s] = 0;
-            plan.relink(work, s as u32, sn, solve, 0);
+            self.relink(work, s as u32, sn, solve, 0);
         }
         true
     }
 }
 
+/// The Cholesky factorisation's kernel: the factor, the update's scratch and the dense
+/// panel's stack.
+struct CholeskyKernel<'a, T> {
+    factor: &'a mut [T],
+    scratch: (&'a mut [T], &'a mut [T]),
+    stack: &'a mut MemStack,
+}
+
+impl<T: FactorScalar> Kernel for CholeskyKernel<'_, T> {
+    #[inline(always)]
+    fn update(
+        &mut self,
+        solve: &SolvePlan,
+        dn: &Supernode,
+        position: usize,
+        work: &mut FactorWork,
+        values: usize,
+        (start, w, ld): (usize, usize, usize),
+    ) -> usize {
+        let (before, rest) = self.factor.split_at_mut(values);
+        let block = &mut rest[..ld * w];
+        let (scratch, dense) = (&mut *self.scratch.0, &mut *self.scratch.1);
+        update(
+            solve,
+            dn,
+            position,
+            work,
+            (before, before),
+            (start, w, ld),
+            block,
+            (scratch, dense),
+        )
+    }
+
+    #[inline(always)]
+    fn panel(&mut self, values: usize, w: usize, ld: usize) -> bool {
+        panel(&mut self.factor[values..values + ld * w], w, ld, self.stack)
+    }
+}
+
 /// Subtracts from the block of the supernode with columns `start..start + w` (leading
-/// dimension `ld`) the update of descendant `dn` (values in `before`), whose rows from
-/// `position` on are applied: `L_d[r, :] · L_d[c, :]ᵀ` for its rows `c` in those columns and
-/// its rows `r ≥ c`. Returns how many of its rows fell in the columns.
+/// dimension `ld`) the update of descendant `dn` (values in `before`, and in `multipliers`
+/// the factor its update multiplies by: the same values for a Cholesky factor, the other
+/// triangle's for an LU), whose rows from `position` on are applied: `A_d[r, :] · B_d[c, :]ᵀ`
+/// for its rows `c` in those columns and its rows `r ≥ c` (`A` of `before`, `B` of
+/// `multipliers`). Returns how many of its rows fell in the columns.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn update<T: FactorScalar>(
+pub(super) fn update<T: FactorScalar>(
     solve: &SolvePlan,
     dn: &Supernode,
     position: usize,
     work: &mut FactorWork,
-    before: &[T],
+    (before, multipliers): (&[T], &[T]),
     (start, w, ld): (usize, usize, usize),
     block: &mut [T],
     (scratch, dense): (&mut [T], &mut [T]),
@@ -298,6 +373,7 @@ fn update<T: FactorScalar>(
     let (wd, md) = (dn.ncols as usize, dn.rows_len as usize);
     let ldd = wd + md;
     let source = &before[dn.values..dn.values + ldd * wd];
+    let factors = &multipliers[dn.values..dn.values + ldd * wd];
     let rows = &dn.rows(&solve.rows)[position..];
     let applied = rows
         .iter()
@@ -312,12 +388,13 @@ fn update<T: FactorScalar>(
         let m = rows.len();
         let below =
             MatRef::from_column_major_slice_with_stride(&source[wd + position..], m, wd, ldd);
+        let by = MatRef::from_column_major_slice_with_stride(&factors[wd + position..], m, wd, ldd);
         let product = &mut dense[..m * applied];
         matmul(
             MatMut::from_column_major_slice_mut(product, m, applied),
             Accum::Replace,
             below,
-            below.subrows(0, applied).transpose(),
+            by.subrows(0, applied).transpose(),
             T::from_f64(1.0),
             Par::Seq,
         );
@@ -337,8 +414,9 @@ fn update<T: FactorScalar>(
             let len = rows.len() - c;
             let first = wd + position + c;
             let column = |k: usize| &source[k * ldd + first..k * ldd + first + len];
+            let factor = |k: usize| factors[k * ldd + first];
             let at = (rows[c] as usize - start) * ld + local[c] as usize;
-            multiply_subtract(&mut block[at..at + len], wd, column);
+            multiply_subtract(&mut block[at..at + len], wd, column, factor);
         }
         return applied;
     }
@@ -348,7 +426,8 @@ fn update<T: FactorScalar>(
         sum.fill(T::default());
         let first = wd + position + c;
         let column = |k: usize| &source[k * ldd + first..k * ldd + first + len];
-        multiply_add(sum, wd, column);
+        let factor = |k: usize| factors[k * ldd + first];
+        multiply_add(sum, wd, column, factor);
         let target = &mut block[(rows[c] as usize - start) * ld..][..ld];
         scatter_subtract(target, &local[c..], sum);
     }
@@ -397,7 +476,7 @@ fn panel<T: FactorScalar>(block: &mut [T], w: usize, ld: usize, stack: &mut MemS
         let (left, right) = block.split_at_mut(j * ld);
         let column = &mut right[j..ld];
         let done = |k: usize| &left[k * ld + j..k * ld + ld];
-        multiply_subtract(column, j, done);
+        multiply_subtract(column, j, done, |k| left[k * ld + j]);
         let pivot = column[0].to_f64();
         if !(pivot > 0.0 && pivot.is_finite()) {
             return false;
@@ -412,15 +491,17 @@ fn panel<T: FactorScalar>(block: &mut [T], w: usize, ld: usize, stack: &mut MemS
     true
 }
 
-/// `x ← combine(x, Σ_k c_k c_k[0])` elementwise over the columns `c_k = column(k)`, `k <
-/// count` (each as long as `x`), four at a time and the last one to three together: one
-/// pass over `x` for up to four of them (a descendant one knot wide, three columns, is the
-/// commonest update and takes one pass). `combine` is an addition or a subtraction.
+/// `x ← combine(x, Σ_k c_k a_k)` elementwise over the columns `c_k = column(k)` and their
+/// factors `a_k = factor(k)` (a Cholesky update's `c_k[0]`), `k < count` (each column as long
+/// as `x`), four at a time and the last one to three together: one pass over `x` for up to
+/// four of them (a descendant one knot wide, three columns, is the commonest update and
+/// takes one pass). `combine` is an addition or a subtraction.
 #[inline(always)]
 fn multiply_combine<'a, T: FactorScalar + 'a>(
     x: &mut [T],
     count: usize,
     column: impl Fn(usize) -> &'a [T],
+    factor: impl Fn(usize) -> T,
     combine: impl Fn(T, T) -> T,
 ) {
     let n = x.len();
@@ -432,7 +513,7 @@ fn multiply_combine<'a, T: FactorScalar + 'a>(
             &column(k + 2)[..n],
             &column(k + 3)[..n],
         );
-        let (a0, a1, a2, a3) = (c0[0], c1[0], c2[0], c3[0]);
+        let (a0, a1, a2, a3) = (factor(k), factor(k + 1), factor(k + 2), factor(k + 3));
         for i in 0..n {
             x[i] = combine(x[i], (c0[i] * a0 + c1[i] * a1) + (c2[i] * a2 + c3[i] * a3));
         }
@@ -441,21 +522,21 @@ fn multiply_combine<'a, T: FactorScalar + 'a>(
     match count - k {
         3 => {
             let (c0, c1, c2) = (&column(k)[..n], &column(k + 1)[..n], &column(k + 2)[..n]);
-            let (a0, a1, a2) = (c0[0], c1[0], c2[0]);
+            let (a0, a1, a2) = (factor(k), factor(k + 1), factor(k + 2));
             for i in 0..n {
                 x[i] = combine(x[i], (c0[i] * a0 + c1[i] * a1) + c2[i] * a2);
             }
         }
         2 => {
             let (c0, c1) = (&column(k)[..n], &column(k + 1)[..n]);
-            let (a0, a1) = (c0[0], c1[0]);
+            let (a0, a1) = (factor(k), factor(k + 1));
             for i in 0..n {
                 x[i] = combine(x[i], c0[i] * a0 + c1[i] * a1);
             }
         }
         1 => {
             let c0 = &column(k)[..n];
-            let a0 = c0[0];
+            let a0 = factor(k);
             for i in 0..n {
                 x[i] = combine(x[i], c0[i] * a0);
             }
@@ -464,22 +545,24 @@ fn multiply_combine<'a, T: FactorScalar + 'a>(
     }
 }
 
-/// `sum += Σ_k c_k c_k[0]` (see [`multiply_combine`]).
+/// `sum += Σ_k c_k a_k` (see [`multiply_combine`]).
 #[inline(always)]
 fn multiply_add<'a, T: FactorScalar + 'a>(
     sum: &mut [T],
     count: usize,
     column: impl Fn(usize) -> &'a [T],
+    factor: impl Fn(usize) -> T,
 ) {
-    multiply_combine(sum, count, column, |t, p| t + p)
+    multiply_combine(sum, count, column, factor, |t, p| t + p)
 }
 
-/// `x −= Σ_k c_k c_k[0]` (see [`multiply_combine`]).
+/// `x −= Σ_k c_k a_k` (see [`multiply_combine`]).
 #[inline(always)]
-fn multiply_subtract<'a, T: FactorScalar + 'a>(
+pub(super) fn multiply_subtract<'a, T: FactorScalar + 'a>(
     x: &mut [T],
     count: usize,
     column: impl Fn(usize) -> &'a [T],
+    factor: impl Fn(usize) -> T,
 ) {
-    multiply_combine(x, count, column, |t, p| t - p)
+    multiply_combine(x, count, column, factor, |t, p| t - p)
 }

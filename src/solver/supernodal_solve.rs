@@ -123,15 +123,49 @@ impl<T: FactorScalar> SolveBuffers<T> {
         ok
     }
 
+    /// The scratch and dense update buffers, for an LU factorisation (`supernodal_lu.rs`).
+    pub fn lu_scratch(&mut self) -> (&mut [T], &mut [T]) {
+        (&mut self.scratch, &mut self.dense)
+    }
+
+    /// As [`SolveBuffers::solve`] for an LU: `L` (this buffer's inverse diagonal: ones) and
+    /// `Uᵀ` with its inverse diagonal.
+    pub fn solve_lu(
+        &mut self,
+        plan: &SolvePlan,
+        (lower, (upper, inverse)): (&[T], (&[T], &[T])),
+        perm: (&[usize], &[usize]),
+        rhs: &mut [f64],
+        columns: usize,
+    ) {
+        self.permuted_solve(perm, rhs, columns, |x, ones, scratch| {
+            plan.solve_lu((lower, ones), (upper, inverse), x, columns, scratch)
+        });
+    }
+
     /// `rhs ← A⁻¹ rhs` for `columns` right-hand sides (column-major): permuted into the
     /// factor's order (`x_i = b_{fwd_i}`) and precision, solved, and back (`b_i = x_{inv_i}`).
     pub fn solve(
         &mut self,
         plan: &SolvePlan,
         factor: &[T],
+        perm: (&[usize], &[usize]),
+        rhs: &mut [f64],
+        columns: usize,
+    ) {
+        self.permuted_solve(perm, rhs, columns, |x, inverse, scratch| {
+            plan.solve(factor, inverse, x, columns, scratch)
+        });
+    }
+
+    /// `solve(x, inverse, scratch)` on the right-hand sides permuted into the factor's order
+    /// (`x_i = b_{fwd_i}`) and precision, and back (`b_i = x_{inv_i}`).
+    fn permuted_solve(
+        &mut self,
         (fwd, inv): (&[usize], &[usize]),
         rhs: &mut [f64],
         columns: usize,
+        solve: impl FnOnce(&mut [T], &[T], &mut [T]),
     ) {
         let n = fwd.len();
         let permuted = &mut self.permuted[..n * columns];
@@ -140,7 +174,7 @@ impl<T: FactorScalar> SolveBuffers<T> {
                 *xi = T::from_f64(b[f]);
             }
         }
-        plan.solve(factor, &self.inverse, permuted, columns, &mut self.scratch);
+        solve(permuted, &self.inverse, &mut self.scratch);
         for (b, x) in rhs.chunks_exact_mut(n).zip(permuted.chunks_exact(n)) {
             for (bi, &i) in b.iter_mut().zip(inv) {
                 *bi = x[i].to_f64();
@@ -270,8 +304,31 @@ impl SolvePlan {
     ) {
         pulp::Arch::new().dispatch(Solve {
             plan: self,
-            factor,
-            inverse,
+            forward: (factor, inverse),
+            backward: (factor, inverse),
+            x,
+            columns,
+            scratch,
+        })
+    }
+
+    /// Solves `L U X = B` in place for an LU factorisation on this structure
+    /// (`supernodal_lu.rs`): `lower` holds `L` (unit diagonal; `ones` is `n` ones), `upper`
+    /// holds `Uᵀ` in the same layout and `inverse` its [`SolvePlan::inverse_diagonal`];
+    /// otherwise as [`SolvePlan::solve`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_lu<T: FactorScalar>(
+        &self,
+        (lower, ones): (&[T], &[T]),
+        (upper, inverse): (&[T], &[T]),
+        x: &mut [T],
+        columns: usize,
+        scratch: &mut [T],
+    ) {
+        pulp::Arch::new().dispatch(Solve {
+            plan: self,
+            forward: (lower, ones),
+            backward: (upper, inverse),
             x,
             columns,
             scratch,
@@ -304,8 +361,10 @@ pub fn widest_supernode(symbolic: &SymbolicSupernodalCholesky<usize>) -> usize {
 /// The arguments of a solve, for pulp's dispatch.
 struct Solve<'a, T> {
     plan: &'a SolvePlan,
-    factor: &'a [T],
-    inverse: &'a [T],
+    /// The factor and inverse diagonal of the forward substitution, and of the backward one
+    /// (the same for a Cholesky factor; `L` with ones and `Uᵀ` for an LU).
+    forward: (&'a [T], &'a [T]),
+    backward: (&'a [T], &'a [T]),
     x: &'a mut [T],
     columns: usize,
     scratch: &'a mut [T],
@@ -318,22 +377,22 @@ impl<T: FactorScalar> pulp::WithSimd for Solve<'_, T> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let Solve {
             plan,
-            factor,
-            inverse,
+            forward,
+            backward,
             x,
             columns,
             scratch,
         } = self;
         debug_assert!(
-            x.len() == inverse.len() * columns && scratch.len() >= plan.scratch_len(columns)
+            x.len() == forward.1.len() * columns && scratch.len() >= plan.scratch_len(columns)
         );
         // Forward: L y = b, supernode by supernode; then backward: Lᵀ x = y, in reverse.
         for s in &plan.supernodes {
-            s.view(&plan.rows, factor, inverse)
+            s.view(&plan.rows, forward.0, forward.1)
                 .forward(x, columns, scratch);
         }
         for s in plan.supernodes.iter().rev() {
-            s.view(&plan.rows, factor, inverse)
+            s.view(&plan.rows, backward.0, backward.1)
                 .backward(x, columns, scratch);
         }
     }
