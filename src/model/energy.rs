@@ -468,6 +468,18 @@ impl TotalEnergy {
         self.slack_scale.get()
     }
 
+    /// The unknown that full unknown `full` (`3 ×` a free node's block index + coordinate)
+    /// is as the energy has them, and its sign: itself, or on a folded energy its orbit's
+    /// representative's with the sign of the active parity's mirror image (`None`: a
+    /// component the fold holds at 0). The map `P` of `Pᵀ H P`, for assembling other
+    /// matrices on the unknowns (the Morison Jacobian, `scene/jacobian_lu.rs`).
+    pub fn reduced_unknown(&self, full: usize) -> Option<(usize, f64)> {
+        match &self.fold {
+            Some(f) => f.reduced(full),
+            None => Some((full, 1.0)),
+        }
+    }
+
     /// Free-node block index of a node, if it is free.
     pub fn unknown_of(&self, node: usize) -> Option<usize> {
         let u = self.node_unknown[node];

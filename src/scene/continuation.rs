@@ -304,6 +304,7 @@ impl Scene {
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
         self.ensure_warm_step()?;
+        self.allow_lu(target, false);
         let warm = self.warm.as_mut().expect("built above");
         self.energy.set_reference(&self.candidate);
         self.unknowns.clear();

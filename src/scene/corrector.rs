@@ -2,14 +2,19 @@
 //! the net in displacements `z` from the predicted shape, its exact Jacobian
 //! `J = H_el − ∂f/∂x` applied matrix-free (the slack-twine stiffness of `SlackStiffness` only
 //! as a regularisation the corrector fades out, so the last iterations are exact Newton), and
-//! the Cholesky factor of an elastic Hessian kept from step to step as the preconditioner of
-//! the Krylov solves (`solver::Corrector`).
+//! a factorisation of it kept from step to step as the preconditioner of the Krylov solves
+//! (`solver::Corrector`).
 //!
-//! Under dead loads `J` is the elastic Hessian itself (symmetric: CG); loads that follow the
-//! net (Morison drag, the catch) add the non-symmetric `−∂f/∂x` (GMRES).
+//! Under dead loads `J` is the elastic Hessian itself (symmetric: CG, preconditioned by its
+//! Cholesky factor); loads that follow the net (Morison drag, the catch) add the non-symmetric
+//! `−∂f/∂x` (GMRES), preconditioned under Morison drag by the LU of `J` with the Morison
+//! coupling assembled in (`jacobian_lu.rs`, on the Cholesky's own structure), and by the
+//! elastic Hessian's Cholesky under the catch pressure (whose coupling the LU lacks), where
+//! the LU does not fit in the memory limit or where it meets a zero pivot.
 
 use super::budget::{analysis_error, limit_bytes};
 use super::geometry::NetGeometry;
+use super::jacobian_lu::JacobianAssembly;
 use super::loads::{LoadJacobian, SceneLoads};
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
@@ -46,6 +51,13 @@ pub(crate) struct LinearPart {
     /// The scene epoch of the equilibrium the kept factorisation was formed at, if it was
     /// formed at one (by a tangent); `None` for one formed at a corrector iterate.
     pub equilibrium: Option<u64>,
+    /// The Jacobian under loads that follow the net, assembled for its LU (built at the
+    /// first such factorisation).
+    jacobian: Option<JacobianAssembly>,
+    /// Whether an LU of the Jacobian may be formed under loads that follow the net (its
+    /// storage fits in the memory limit: [`Scene::allow_lu`]); else the elastic Hessian's
+    /// Cholesky factor preconditions.
+    lu_allowed: bool,
 }
 
 impl WarmStep {
@@ -74,14 +86,20 @@ impl WarmStep {
                 factored: vec![0.0; p.row_idx.len()],
                 shift: 0.0,
                 equilibrium: None,
+                jacobian: None,
+                lu_allowed: false,
             },
             block: None,
         })
     }
 
-    /// Bytes of its Cholesky factor (see `SparseCholesky::bytes`).
+    /// Bytes of its factor (see `SparseCholesky::bytes`, with any LU's) and of the Jacobian's
+    /// assembly for it.
     pub fn factor_bytes(&self) -> usize {
-        self.linear.factor.bytes()
+        let assembly = self.linear.jacobian.as_ref().map_or(0, |j| {
+            JacobianAssembly::bytes_for(j.twines(), self.linear.hessian.len())
+        });
+        self.linear.factor.bytes().saturating_add(assembly)
     }
 
     /// Drops the kept factorisation and the corrector's record of its age (the next step
@@ -149,10 +167,30 @@ impl<'a> Equilibrium<'a> {
     }
 }
 
+impl Equilibrium<'_> {
+    /// The elastic Hessian at the linearisation point (lower triangle, pattern order).
+    #[cfg(test)]
+    pub fn hessian(&self) -> &[f64] {
+        &self.linear.hessian
+    }
+}
+
 impl LinearPart {
     /// Bytes [`Equilibrium::refactorise_exact`] allocates the first time (0 after).
     pub fn exact_bytes_to_allocate(&self) -> usize {
         self.factor.exact_bytes_to_allocate()
+    }
+
+    /// Bytes the first LU of the Jacobian of a net of `twines` twines allocates, `exact`
+    /// (double precision) or in the factor's precision: the upper factor and the assembly.
+    fn lu_bytes_to_allocate(&self, exact: bool, twines: usize) -> usize {
+        let assembly = match self.jacobian {
+            None => JacobianAssembly::bytes_for(twines, self.hessian.len()),
+            Some(_) => 0,
+        };
+        self.factor
+            .lu_bytes_to_allocate(exact)
+            .saturating_add(assembly)
     }
 }
 
@@ -227,6 +265,25 @@ impl FactoredSystem for Equilibrium<'_> {
     }
 
     fn refactorise(&mut self) -> Result<(), String> {
+        // Under loads that follow the net, the LU of the whole Jacobian (unshifted: a pivot it
+        // cannot take hands over to the elastic Hessian's shifted Cholesky below).
+        if self.follows && self.linear.lu_allowed {
+            let l = &mut *self.linear;
+            if l.jacobian.is_none() {
+                l.jacobian = JacobianAssembly::new(self.energy, self.geometry.net());
+            }
+            if let Some(jacobian) = &mut l.jacobian {
+                jacobian.assemble(&l.hessian, self.load_jacobian.blocks());
+                let ok = l
+                    .factor
+                    .factorise_lu(&jacobian.lower, &jacobian.upper)
+                    .is_ok();
+                if ok {
+                    l.equilibrium = None;
+                    return Ok(());
+                }
+            }
+        }
         let l = &mut *self.linear;
         l.equilibrium = None;
         l.factored.copy_from_slice(&l.hessian);
@@ -269,6 +326,36 @@ impl BlockOperator for Equilibrium<'_> {
 }
 
 impl Scene {
+    /// Lets the warm steps' workspace factorise the Jacobian by LU under `inputs` if their
+    /// loads follow the net through Morison drag alone (no catch pressure) and the LU's
+    /// storage (`exact`: in double precision) fits in the memory limit beside the rest;
+    /// otherwise its factorisations stay the elastic Hessian's Cholesky (a slower
+    /// preconditioner there, never a failure).
+    pub(super) fn allow_lu(&mut self, inputs: &Inputs, exact: bool) {
+        // Not under the catch pressure: its coupling of a mesh's knots is not in the LU, which
+        // then cut no Krylov products and cost twice the Cholesky (the towing bench's catch
+        // 0 → 10 meshes on the 50×26 net, two rounds: 42 → 43 products a step, 14.9 / 14.6 →
+        // 21.8 / 29.3 ms).
+        let follows = self.loads.follow_the_net(inputs) && self.loads.catch_pressure(inputs) == 0.0;
+        let twines = self.geometry.net().twines.len();
+        let Some(needed) = self
+            .warm
+            .as_ref()
+            .map(|w| w.linear.lu_bytes_to_allocate(exact, twines))
+        else {
+            return;
+        };
+        let limit = limit_bytes(self.settings.memory_limit_mb);
+        let room = follows
+            && self
+                .memory
+                .room_for(WORKSPACE, needed as u64, limit, self.workspaces())
+                .is_ok();
+        if let Some(warm) = self.warm.as_mut() {
+            warm.linear.lu_allowed = room;
+        }
+    }
+
     /// Builds the warm steps' workspace if it is not yet, within the memory limit, its kept
     /// factor in single precision: a preconditioner, where single precision halves a solve's
     /// memory traffic (~1.8× faster on the paper net) and its ~1e-4 relative error is one

@@ -46,6 +46,11 @@ impl LoadJacobian {
             .twine_jacobians(geometry.net(), &self.at, inputs.flow, &mut self.blocks);
     }
 
+    /// The Morison blocks of every twine at the linearisation point (empty for dead loads).
+    pub fn blocks(&self) -> &[Matrix3<f64>] {
+        &self.blocks
+    }
+
     /// `out −= Pᵀ (∂f/∂x) P v` at the point of the last [`LoadJacobian::linearise`], for the
     /// loads of `inputs`.
     pub fn subtract_product(
@@ -113,7 +118,7 @@ impl SceneLoads {
     }
 
     /// Catch pressure at `inputs`, Pa (0 without blocked meshes).
-    fn catch_pressure(&self, inputs: &Inputs) -> f64 {
+    pub fn catch_pressure(&self, inputs: &Inputs) -> f64 {
         if inputs.blocked_meshes > 0.0 {
             self.catch.pressure(inputs.flow.norm())
         } else {

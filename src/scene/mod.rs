@@ -14,6 +14,7 @@ mod corrector;
 mod follower;
 mod geometry;
 mod initial;
+mod jacobian_lu;
 mod loads;
 mod memory_error;
 mod minimisation;

@@ -101,6 +101,15 @@ struct Group<'a> {
     mirrors: &'a [Mirror],
 }
 
+impl Fold {
+    /// The reduced unknown of full unknown `k` and its sign in the active parity (`None`: held
+    /// at 0 on a plane).
+    pub(super) fn reduced(&self, k: usize) -> Option<(usize, f64)> {
+        let s = self.signs[self.parity][k];
+        (s != 0.0).then_some((self.target[k], s))
+    }
+}
+
 impl Group<'_> {
     fn elements(&self) -> usize {
         1 << self.mirrors.len()
