@@ -96,9 +96,11 @@ impl WarmStep {
     /// Bytes of its factor (see `SparseCholesky::bytes`, with any LU's) and of the Jacobian's
     /// assembly for it.
     pub fn factor_bytes(&self) -> usize {
-        let assembly = self.linear.jacobian.as_ref().map_or(0, |j| {
-            JacobianAssembly::bytes_for(j.twines(), self.linear.hessian.len())
-        });
+        let assembly = self
+            .linear
+            .jacobian
+            .as_ref()
+            .map_or(0, JacobianAssembly::bytes);
         self.linear.factor.bytes().saturating_add(assembly)
     }
 
@@ -332,28 +334,30 @@ impl Scene {
     /// otherwise its factorisations stay the elastic Hessian's Cholesky (a slower
     /// preconditioner there, never a failure).
     pub(super) fn allow_lu(&mut self, inputs: &Inputs, exact: bool) {
-        // Not under the catch pressure: its coupling of a mesh's knots is not in the LU, which
-        // then cut no Krylov products and cost twice the Cholesky (the towing bench's catch
-        // 0 → 10 meshes on the 50×26 net, two rounds: 42 → 43 products a step, 14.9 / 14.6 →
-        // 21.8 / 29.3 ms).
-        let follows = self.loads.follow_the_net(inputs) && self.loads.catch_pressure(inputs) == 0.0;
-        let twines = self.geometry.net().twines.len();
-        let Some(needed) = self
-            .warm
-            .as_ref()
-            .map(|w| w.linear.lu_bytes_to_allocate(exact, twines))
-        else {
+        let applies = self.lu_applies(inputs);
+        let Some(warm) = self.warm.as_ref() else {
             return;
         };
-        let limit = limit_bytes(self.settings.memory_limit_mb);
-        let room = follows
-            && self
-                .memory
-                .room_for(WORKSPACE, needed as u64, limit, self.workspaces())
-                .is_ok();
+        let room = applies && {
+            let twines = self.geometry.net().twines.len();
+            let needed = warm.linear.lu_bytes_to_allocate(exact, twines) as u64;
+            let limit = limit_bytes(self.settings.memory_limit_mb);
+            self.memory
+                .room_for(WORKSPACE, needed, limit, self.workspaces())
+                .is_ok()
+        };
         if let Some(warm) = self.warm.as_mut() {
             warm.linear.lu_allowed = room;
         }
+    }
+
+    /// Whether the Jacobian under `inputs` is one the LU assembles whole: loads that follow
+    /// the net through Morison drag alone. Not under the catch pressure: its coupling of a
+    /// mesh's knots is not in the LU, which then cut no Krylov products and cost twice the
+    /// Cholesky (the towing bench's catch 0 → 10 meshes on the 50×26 net, two rounds: 42 → 43
+    /// products a step, 14.9 / 14.6 → 21.8 / 29.3 ms).
+    pub(super) fn lu_applies(&self, inputs: &Inputs) -> bool {
+        self.loads.follow_the_net(inputs) && self.loads.catch_pressure(inputs) == 0.0
     }
 
     /// Builds the warm steps' workspace if it is not yet, within the memory limit, its kept

@@ -93,9 +93,9 @@ impl JacobianAssembly {
         })
     }
 
-    /// Twines it assembles.
-    pub fn twines(&self) -> usize {
-        self.slots.len()
+    /// Bytes it takes (see [`JacobianAssembly::bytes_for`]).
+    pub fn bytes(&self) -> usize {
+        Self::bytes_for(self.slots.len(), self.lower.len())
     }
 
     /// `J` from the elastic Hessian's lower-triangle values and the Morison blocks of every

@@ -293,14 +293,17 @@ impl Scene {
         if new_block {
             needed = needed.saturating_add(BlockGmres::bytes_for(dim, columns, BLOCK_RESTART));
         }
-        // The factor of the equilibrium is its Jacobian — the elastic Hessian under dead loads,
-        // its LU with the Morison coupling under loads that follow the net (`jacobian_lu.rs`;
-        // the catch's coupling left to the Krylov method) —, formed exactly (double
-        // precision): the tangents converge in one or two products a column instead of five or
-        // six. Under Morison drag on the paper net the five calls after a step took 100 ms
-        // with the elastic single-precision factor, 69–95 ms with the single-precision LU,
-        // 62–66 ms with the exact one (`cargo bench --bench derivatives`, one run each).
-        if let Some(warm) = self.warm.as_ref() {
+        // Where the factor of the equilibrium is its Jacobian — the elastic Hessian under dead
+        // loads, its LU with the Morison coupling under Morison drag (`jacobian_lu.rs`) — it is
+        // formed exactly (double precision): the tangents converge in one or two products a
+        // column instead of five or six. Under Morison drag on the paper net the five calls
+        // after a step took 100 ms with the elastic single-precision factor, 69–95 ms with the
+        // single-precision LU, 62–66 ms with the exact one (`cargo bench --bench derivatives`,
+        // one run each). Under the catch pressure the factor lacks the catch's coupling and
+        // the products are counted by it, not by the factor's precision; there the single
+        // precision one serves, and it stays the next warm step's fast preconditioner.
+        let exact = !self.loads.follow_the_net(inputs) || self.lu_applies(inputs);
+        if let Some(warm) = self.warm.as_ref().filter(|_| exact) {
             needed = needed.saturating_add(warm.linear.exact_bytes_to_allocate() as u64);
         }
         let limit = limit_bytes(self.settings.memory_limit_mb);
@@ -316,7 +319,7 @@ impl Scene {
             directs.push(direct);
         }
         let mut tangents = vec![Tangent::zero(n); changes.len()];
-        self.allow_lu(inputs, true);
+        self.allow_lu(inputs, exact);
         self.energy.set_reference(x);
         let epoch = self.epoch;
         let warm = self.warm.as_mut().expect("built above");
@@ -342,9 +345,12 @@ impl Scene {
         let zero = vec![0.0; dim];
         system.linearise(&zero, 0.0);
         if !system.factorised() {
-            system
-                .refactorise_exact()
-                .map_err(|e| SceneError::Config(format!("tangent: {e}")))?;
+            let factorised = if exact {
+                system.refactorise_exact()
+            } else {
+                system.refactorise()
+            };
+            factorised.map_err(|e| SceneError::Config(format!("tangent: {e}")))?;
             system.linear.equilibrium = Some(epoch);
         }
         let report = block.solve(&mut system, &rhs, &mut dz, rtol, TANGENT_PRODUCTS);

@@ -10,8 +10,8 @@
 //! (`SolvePlan::solve_lu`). Without pivoting the factorisation exists where every leading
 //! minor is regular: `J` is a positive definite `H_el` plus a load part smaller than the
 //! stiffness it couples (both scale with U², the load part without the twines' axial
-//! stiffness); a pivot that is not a finite nonzero number is refused (the caller shifts the
-//! diagonal and tries again, as for a Cholesky factor).
+//! stiffness); a pivot that is not a finite nonzero number is refused (the scene then
+//! factorises the elastic Hessian's Cholesky instead).
 
 use super::supernodal_factor::{multiply_subtract, update, FactorPlan, FactorWork, Kernel};
 use super::supernodal_solve::{FactorScalar, SolvePlan, Supernode};
@@ -46,7 +46,6 @@ impl LuPlan {
     /// `lower` and whose transposed entries `(j, i)` are `upper` (the diagonal in both) into
     /// `l` and `u` (`Uᵀ`), the supernodal values of `solve`'s layout; `scratch` as for
     /// [`FactorPlan::factorise`]. `false` at a pivot that is not a finite nonzero number.
-    #[allow(clippy::too_many_arguments)]
     pub fn factorise<T: FactorScalar>(
         &self,
         numeric: &FactorPlan,

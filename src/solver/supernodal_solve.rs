@@ -316,7 +316,6 @@ impl SolvePlan {
     /// (`supernodal_lu.rs`): `lower` holds `L` (unit diagonal; `ones` is `n` ones), `upper`
     /// holds `Uᵀ` in the same layout and `inverse` its [`SolvePlan::inverse_diagonal`];
     /// otherwise as [`SolvePlan::solve`].
-    #[allow(clippy::too_many_arguments)]
     pub fn solve_lu<T: FactorScalar>(
         &self,
         (lower, ones): (&[T], &[T]),
