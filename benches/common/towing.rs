@@ -393,8 +393,8 @@ impl Scenario {
 
 impl Run {
     pub fn table_header() -> &'static str {
-        "| scenario | steps | median ms | p95 ms | max ms | real-time × | iterations median / max | factorisations per step | Krylov products per step | load updates per step | sub-steps max | failed steps |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| scenario | steps | median ms | p95 ms | max ms | real-time × | iterations median / max | factorisations per step | Krylov products per step | chord steps per step | load updates per step | sub-steps max | failed steps |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|"
     }
 
     pub fn single_header() -> &'static str {
@@ -410,7 +410,7 @@ impl Run {
             self.reports.iter().map(f).sum::<usize>() as f64 / self.reports.len().max(1) as f64
         };
         format!(
-            "| {} | {}{} | {} | {} | {} | {:.1} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {} | {}{} |",
+            "| {} | {}{} | {} | {} | {} | {:.1} | {:.0} / {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {} | {}{} |",
             self.name,
             self.steps,
             if self.steps < self.planned {
@@ -426,6 +426,7 @@ impl Run {
             percentile(&its, 1.0),
             per_step(|r| r.factorisations),
             per_step(|r| r.krylov_products),
+            per_step(|r| r.chord_steps),
             per_step(|r| r.load_updates),
             self.reports.iter().map(|r| r.substeps).max().unwrap_or(0),
             self.failures,

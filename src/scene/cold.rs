@@ -236,6 +236,7 @@ pub(super) fn followed_by(first: &SolveReport, second: SolveReport, start: Insta
         gradients: first.gradients + second.gradients,
         load_updates: first.load_updates + second.load_updates,
         krylov_products: first.krylov_products + second.krylov_products,
+        chord_steps: first.chord_steps + second.chord_steps,
         seconds: start.elapsed().as_secs_f64(),
         ..second
     }

@@ -325,6 +325,14 @@ impl Scene {
             tolerance,
             max_iterations,
             deadline: self.deadline,
+            // Under loads that follow the net a residual is a load evaluation and the chord
+            // steps cost more than they save (BENCHMARKS.md, *Chord steps with the kept
+            // factor*): Newton from the first iteration there.
+            chord_contraction: if follows {
+                0.0
+            } else {
+                defaults.chord_contraction
+            },
             ..defaults
         };
         let mut system = Equilibrium::new(
@@ -349,6 +357,7 @@ impl Scene {
         total.gradients += report.evaluations.gradients;
         total.load_updates += evaluations;
         total.krylov_products += work.products;
+        total.chord_steps += work.chord_steps;
         self.energy.positions(&self.unknowns, &mut self.candidate);
         if report.termination.converged() {
             self.loads.at(

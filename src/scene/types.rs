@@ -115,6 +115,9 @@ pub struct SolveReport {
     /// Krylov products of the predictor–corrector (each one triangular-solve pair with the kept
     /// factorisation and one Jacobian product).
     pub krylov_products: usize,
+    /// Chord steps of the predictor–corrector (each one triangular-solve pair with the kept
+    /// factorisation and one residual, no Jacobian product; counted in `iterations`).
+    pub chord_steps: usize,
     /// Whether the last solve was of the mirror-symmetric part of the net (`solver.symmetry`).
     pub mirrored: bool,
     /// How many mirror planes the last solve used: 0 (the whole net), 1 (the half symmetric in
@@ -146,6 +149,7 @@ impl SolveReport {
             gradients: 0,
             load_updates: 0,
             krylov_products: 0,
+            chord_steps: 0,
             mirrored: false,
             mirror_planes: 0,
             reflected: false,

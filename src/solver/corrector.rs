@@ -14,6 +14,13 @@
 //! predictor the step is small and one to three iterations with the old factor reach the
 //! tolerance; a step it cannot take within its iteration cap, or whose line search fails, is
 //! the caller's to split.
+//!
+//! Before a Newton iteration it tries a *chord step* `δ = −M⁻¹ R` with the kept factorisation
+//! `M` alone (no linearisation, no Jacobian product), kept while each cuts `‖R‖₂` by the
+//! contraction asked: near the factorisation's point (a warm step right after one) that is the
+//! cheapest way down; where the factor has aged (the net has swung since) the first chord
+//! step that does not contract hands over to Newton, and the next calls skip it until the
+//! factorisation is renewed.
 
 use super::gmres::{Gmres, LinearOperator};
 use super::pcg::Pcg;
@@ -47,6 +54,14 @@ pub trait FactoredSystem {
 /// solve found it aged (`CorrectorParams::renew_first_products`); the call after them tries
 /// the kept factorisation again.
 const RENEW_FIRST_CALLS: usize = 3;
+
+/// Default [`CorrectorParams::chord_contraction`]. A chord step costs a preconditioner solve
+/// and a residual, a Newton iteration a linearisation (the Hessian's assembly: about a solve
+/// on the paper net) and two to four products: at a contraction of 0.3 the chord steps are
+/// cheaper while they last. Measured on the towing bench's dead-load rows against no chord
+/// steps (BENCHMARKS.md, *Chord steps with the kept factor*): paper net 10 Hz 26 → 20 ms,
+/// 100 Hz 8.5 → 7.4 ms, 50×26 100 Hz 2.5 → 1.6 ms.
+const CHORD_CONTRACTION: f64 = 0.3;
 
 /// Settings of [`Corrector::solve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,6 +104,11 @@ pub struct CorrectorParams {
     /// Wall-clock deadline: an iteration that would start after it ends the run with
     /// `Termination::TimeLimit`.
     pub deadline: Option<std::time::Instant>,
+    /// Chord steps `δ = −M⁻¹ R` with the kept factorisation `M` (no linearisation, no Krylov
+    /// product: one preconditioner solve and one residual each) are taken first while each
+    /// cuts `‖R‖₂` to at most this fraction; the first that does not hands over to Newton
+    /// (kept where it still lowered `‖R‖₂`). 0: no chord steps.
+    pub chord_contraction: f64,
 }
 
 impl Default for CorrectorParams {
@@ -103,6 +123,7 @@ impl Default for CorrectorParams {
             max_halvings: 4,
             initial_regularisation: 0.0,
             deadline: None,
+            chord_contraction: CHORD_CONTRACTION,
         }
     }
 }
@@ -112,6 +133,9 @@ impl Default for CorrectorParams {
 pub struct CorrectorWork {
     /// Krylov products (each one preconditioner solve and one Jacobian product).
     pub products: usize,
+    /// Chord steps tried (each one preconditioner solve and one residual; counted in the
+    /// report's iterations).
+    pub chord_steps: usize,
     /// Whether the kept factorisation should be renewed before the next call.
     pub stale: bool,
 }
@@ -134,6 +158,9 @@ pub struct Corrector {
     /// a call's first solve found the factorisation kept from the call before aged (a step
     /// along a path ages it as much as the last one did).
     renew_first: usize,
+    /// Whether the last chord step with the kept factorisation contracted (a call tries one
+    /// first only then, or after a new factorisation).
+    chord_contracts: bool,
 }
 
 /// The system seen as a Krylov method's linear operator.
@@ -163,6 +190,7 @@ impl Corrector {
             mid_r: vec![0.0; dim],
             stale: false,
             renew_first: 0,
+            chord_contracts: true,
         }
     }
 
@@ -176,6 +204,7 @@ impl Corrector {
     pub fn forget(&mut self) {
         self.stale = false;
         self.renew_first = 0;
+        self.chord_contracts = true;
     }
 
     /// Solves from `x` (updated in place to the last accepted point). `progress` is called once
@@ -197,6 +226,8 @@ impl Corrector {
         let mut forcing = params.max_forcing;
         let mut regularisation = params.initial_regularisation;
         let mut iterations = 0;
+        let chord_allowed = params.chord_contraction > 0.0;
+        let mut chord = chord_allowed && self.chord_contracts;
         if self.renew_first > 0 {
             self.renew_first -= 1;
             self.stale = true;
@@ -220,6 +251,31 @@ impl Corrector {
                 return finish(stop, iterations, measure, evaluations, work);
             }
             iterations += 1;
+            if chord && !self.stale && system.factorised() {
+                // A chord step with the kept factorisation: δ = −M⁻¹ R.
+                work.chord_steps += 1;
+                for (s, r) in self.step.iter_mut().zip(&self.r) {
+                    *s = -r;
+                }
+                system.precondition(&mut self.step);
+                for ((t, xi), s) in self.trial.iter_mut().zip(x.iter()).zip(&self.step) {
+                    *t = xi + s;
+                }
+                let trial_potential = system.residual(&self.trial, &mut self.trial_r);
+                evaluations.gradients += 1;
+                let trial_norm = norm(&self.trial_r);
+                let lowered = trial_norm.is_finite() && trial_norm < r_norm;
+                chord = lowered && trial_norm <= params.chord_contraction * r_norm;
+                self.chord_contracts = chord;
+                if lowered {
+                    potential = trial_potential;
+                    previous_norm = r_norm;
+                    r_norm = trial_norm;
+                    measure = self.take_trial(system, x);
+                    progress(accepted(iterations, measure, 1.0));
+                    continue 'newton;
+                }
+            }
             system.linearise(x, regularisation);
             evaluations.hessians += 1;
             let mut fresh = false;
@@ -236,6 +292,8 @@ impl Corrector {
                 evaluations.factorisations += 1;
                 self.stale = false;
                 fresh = true;
+                chord = chord_allowed;
+                self.chord_contracts = true;
             }
             // Eisenstat–Walker choice 2 (γ = 0.9, exponent 2), safeguarded.
             if previous_norm.is_finite() {
@@ -267,6 +325,8 @@ impl Corrector {
                 }
                 evaluations.factorisations += 1;
                 fresh = true;
+                chord = chord_allowed;
+                self.chord_contracts = true;
                 // Not converged even so: the best iterate is still a descent direction to try.
                 let (_, p) = self.linear_solve(system, forcing, floor, params);
                 work.products += p;
@@ -351,16 +411,16 @@ impl Corrector {
             if regularisation < 1e-8 {
                 regularisation = 0.0;
             }
-            x.copy_from_slice(&self.trial);
-            std::mem::swap(&mut self.r, &mut self.trial_r);
-            measure = system.measure(&self.r);
-            progress(Progress {
-                iteration: iterations,
-                value: f64::NAN,
-                residual: measure,
-                step: alpha,
-            });
+            measure = self.take_trial(system, x);
+            progress(accepted(iterations, measure, alpha));
         }
+    }
+
+    /// Makes the trial point the iterate (`x`, and its residual `r`): its measure.
+    fn take_trial<S: FactoredSystem>(&mut self, system: &S, x: &mut [f64]) -> f64 {
+        x.copy_from_slice(&self.trial);
+        std::mem::swap(&mut self.r, &mut self.trial_r);
+        system.measure(&self.r)
     }
 
     /// Solves `J(x) δ = b` to relative accuracy `rtol` (2-norm) with the kept factorisation as
@@ -438,6 +498,16 @@ impl Corrector {
             );
             (report.converged, report.products)
         }
+    }
+}
+
+/// The progress report of an accepted step of length `step` at iteration `iteration`.
+fn accepted(iteration: usize, residual: f64, step: f64) -> Progress {
+    Progress {
+        iteration,
+        value: f64::NAN,
+        residual,
+        step,
     }
 }
 

@@ -109,17 +109,7 @@ fn a_warm_start_needs_no_refactorisation() {
     // Start next to the solution (of data 0.01 % off, by scalar Newton on x³ + 2x = c), so
     // the factorisation the first solve forms is one near its equilibrium, as a warm
     // step's is (a factorisation formed far away, at a cold start, is rightly renewed).
-    let mut x: Vec<f64> = system
-        .c
-        .iter()
-        .map(|&c| {
-            let mut x = 0.0;
-            for _ in 0..30 {
-                x -= (x * x * x + 2.0 * x - 0.9999 * c) / (3.0 * x * x + 2.0);
-            }
-            x
-        })
-        .collect();
+    let mut x = near_solution(&system, 0.9999);
     let params = CorrectorParams {
         tolerance: 1e-11,
         max_iterations: 30,
@@ -195,4 +185,86 @@ fn an_aged_first_solve_renews_the_factorisation_at_the_start_of_the_next_calls()
     corrector.renew_first = 2;
     corrector.forget();
     assert_eq!(corrector.renew_first, 0);
+}
+
+/// Start next to the solution of data `scale × c` (scalar Newton on x³ + 2x = c).
+fn near_solution(system: &Cubic, scale: f64) -> Vec<f64> {
+    system
+        .c
+        .iter()
+        .map(|&c| {
+            let mut x = 0.0;
+            for _ in 0..30 {
+                x -= (x * x * x + 2.0 * x - scale * c) / (3.0 * x * x + 2.0);
+            }
+            x
+        })
+        .collect()
+}
+
+/// Next to the point of the kept factorisation, the corrector converges by chord steps
+/// alone: no Krylov product and no new factorisation; with chord steps off, the same call
+/// takes Newton iterations and products. Both meet the stopping rule.
+#[test]
+fn near_the_kept_factorisation_chord_steps_alone_converge() {
+    let n = 30;
+    let run = |chord_contraction: f64| {
+        let mut system = cubic(n, 0.0);
+        let mut x = near_solution(&system, 0.9999);
+        let params = CorrectorParams {
+            tolerance: 1e-11,
+            max_iterations: 30,
+            chord_contraction,
+            ..Default::default()
+        };
+        let mut corrector = Corrector::new(n);
+        let (first, _) = corrector.solve(&mut system, &mut x, &params, |_| {});
+        assert!(first.termination.converged(), "{first:?}");
+        let before = system.refactorisations;
+        system.c.iter_mut().for_each(|c| *c *= 1.0001);
+        let (report, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
+        assert!(report.termination.converged(), "{report:?} {work:?}");
+        let mut r = vec![0.0; n];
+        system.residual(&x, &mut r);
+        // The stopping rule, re-checked independently of the solver's own bookkeeping.
+        assert!(system.measure(&r) <= 1e-11, "{report:?}");
+        assert_eq!(system.refactorisations, before, "{report:?} {work:?}");
+        work
+    };
+    let chord = run(CHORD_CONTRACTION);
+    assert!(chord.chord_steps >= 1 && chord.products == 0, "{chord:?}");
+    let newton = run(0.0);
+    assert!(
+        newton.chord_steps == 0 && newton.products >= 1,
+        "{newton:?}"
+    );
+}
+
+/// Far from the kept factorisation's point a chord step does not contract: the corrector
+/// hands over to Newton within the same call, converges, and the next call does not try a
+/// chord step first until the factorisation is renewed.
+#[test]
+fn a_chord_step_that_does_not_contract_hands_over_to_newton() {
+    let n = 30;
+    let mut system = cubic(n, 0.0);
+    let mut x = near_solution(&system, 1.0);
+    let params = CorrectorParams {
+        tolerance: 1e-11,
+        max_iterations: 30,
+        ..Default::default()
+    };
+    let mut corrector = Corrector::new(n);
+    corrector.solve(&mut system, &mut x, &params, |_| {});
+    corrector.forget();
+    // The data scaled by 3 moves the solution where x³'s slope differs from the kept
+    // diagonal's by factors up to ~5: the chord's contraction is far above 0.3.
+    system.c.iter_mut().for_each(|c| *c *= 3.0);
+    let before = system.refactorisations;
+    let (report, work) = corrector.solve(&mut system, &mut x, &params, |_| {});
+    assert!(report.termination.converged(), "{report:?} {work:?}");
+    assert!(work.chord_steps >= 1 && work.products >= 1, "{work:?}");
+    // Skipped from now on unless a new factorisation was formed after the failed one.
+    if system.refactorisations == before {
+        assert!(!corrector.chord_contracts);
+    }
 }
