@@ -48,6 +48,19 @@ impl NetForces {
         bending: Option<&KnotBending>,
         positions: &[Vector3<f64>],
     ) -> Self {
+        Self::pass(net, law, bending, positions, None)
+    }
+
+    /// The pass over the twines of [`NetForces::compute_with`]; with `nodal`, each taut
+    /// twine's pull also added to its ends there (`+` at `b`, `−` at `a`: the elastic
+    /// energy's gradient, as [`largest_residual_force`] sums it; bending not added).
+    fn pass(
+        net: &Net,
+        law: &TwineLaw,
+        bending: Option<&KnotBending>,
+        positions: &[Vector3<f64>],
+        mut nodal: Option<&mut [Vector3<f64>]>,
+    ) -> Self {
         let mut forces = NetForces {
             opening_force: Vector3::zeros(),
             max_stretch: 0.0,
@@ -68,6 +81,10 @@ impl NetForces {
             forces.max_tension = forces.max_tension.max(tension);
             forces.elastic_energy += t.rest_length * law.energy(stretch);
             let pull = d * (tension / length);
+            if let Some(nodal) = nodal.as_deref_mut() {
+                nodal[t.b] += pull;
+                nodal[t.a] -= pull;
+            }
             if net.fixed[t.a] {
                 forces.opening_force += pull;
             }
@@ -108,6 +125,40 @@ impl Summary {
         loads: &[Vector3<f64>],
     ) -> Self {
         let forces = NetForces::compute_with(net, law, bending, positions);
+        Self::with_forces(forces, net, positions, loads)
+    }
+
+    /// [`Summary::compute_with`] without mesh-opening stiffness and [`largest_residual_force`]
+    /// of the same positions and loads from one pass over the twines (a converged step needs
+    /// both), each bit for bit what it is alone; with mesh-opening stiffness, the two apart.
+    /// `nodal` is scratch, one force a node.
+    pub fn compute_with_residual(
+        net: &Net,
+        law: &TwineLaw,
+        bending: Option<&KnotBending>,
+        positions: &[Vector3<f64>],
+        loads: &[Vector3<f64>],
+        nodal: &mut Vec<Vector3<f64>>,
+    ) -> (Self, f64) {
+        if bending.is_some() {
+            let summary = Self::compute_with(net, law, bending, positions, loads);
+            let residual = largest_residual_force(net, law, bending, positions, loads);
+            return (summary, residual);
+        }
+        nodal.clear();
+        nodal.extend(loads.iter().map(|f| -f));
+        let forces = NetForces::pass(net, law, None, positions, Some(nodal));
+        let residual = largest_free_force(net, nodal);
+        (Self::with_forces(forces, net, positions, loads), residual)
+    }
+
+    /// The summary of `positions` under `loads` with their twine forces `forces`.
+    fn with_forces(
+        forces: NetForces,
+        net: &Net,
+        positions: &[Vector3<f64>],
+        loads: &[Vector3<f64>],
+    ) -> Self {
         let work: f64 = positions
             .iter()
             .zip(loads)
@@ -153,7 +204,12 @@ pub fn largest_residual_force(
     if let Some(b) = bending {
         b.add_gradient(net, positions, &mut force);
     }
-    // NaN if any force is: a NaN residual must not pass for converged.
+    largest_free_force(net, &force)
+}
+
+/// Largest norm of `force` (one a node, N) over the free nodes; NaN if any is (a NaN residual
+/// must not pass for converged).
+fn largest_free_force(net: &Net, force: &[Vector3<f64>]) -> f64 {
     largest(
         force
             .iter()
@@ -161,4 +217,48 @@ pub fn largest_residual_force(
             .filter(|(_, &fixed)| !fixed)
             .map(|(f, _)| f.norm()),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::{Codend, CodendSpec, Opening};
+
+    /// The fused pass gives the summary and the residual force bit for bit as the two
+    /// computations apart (a shape with slack and taut twines, loads on every knot).
+    #[test]
+    fn the_summary_with_its_residual_is_the_two_apart() {
+        let spec = CodendSpec {
+            meshes_around: 12,
+            meshes_along: 6,
+            mesh_side: 0.2,
+        };
+        let net = Codend::new(spec, Opening::Ellipse { a: 0.5, b: 0.4 })
+            .unwrap()
+            .net;
+        let positions: Vec<Vector3<f64>> = net
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let t = i as f64;
+                p * 1.05 + Vector3::new((t * 1.3).sin(), (t * 2.1).cos(), (t * 0.7).sin()) * 0.03
+            })
+            .collect();
+        let loads: Vec<Vector3<f64>> = (0..net.nodes.len())
+            .map(|i| Vector3::new(0.01, 1e-3 * (i as f64).sin(), -2e-3))
+            .collect();
+        let law = TwineLaw::paper();
+        let forces = NetForces::compute(&net, &law, &positions);
+        assert!(forces.slack_twines > 0 && forces.slack_twines < net.twines.len());
+        let apart = (
+            Summary::compute(&net, &law, &positions, &loads),
+            largest_residual_force(&net, &law, None, &positions, &loads),
+        );
+        let mut nodal = Vec::new();
+        let fused =
+            Summary::compute_with_residual(&net, &law, None, &positions, &loads, &mut nodal);
+        assert_eq!(fused.0, apart.0);
+        assert_eq!(fused.1.to_bits(), apart.1.to_bits());
+    }
 }

@@ -222,11 +222,12 @@ impl MemoryEstimate {
             (entries, WORD),
         ]);
         // The equilibrium, its copy saved by a solve, the candidate, the loads, the outputs'
-        // force and tension temporaries (with stiffness, the corners' forces); the unknowns; a
+        // force and tension temporaries and their kept nodal forces (with stiffness, the
+        // corners' forces); the unknowns; a
         // tension per twine in the summary; the profile (three numbers per knot row).
         let bending_forces = if size.bending { n } else { 0 };
         let scene = bytes(&[
-            (n, 6 * VECTOR),
+            (n, 7 * VECTOR),
             (bending_forces, VECTOR),
             (unknowns, WORD),
             (t, WORD),

@@ -15,6 +15,7 @@
 use super::config::StepMethod;
 use super::corrector::Equilibrium;
 use super::{budget, Inputs, Scene, SceneError, SceneState, SolveReport};
+use crate::model::Summary;
 use crate::solver::{CorrectorParams, Progress, Termination};
 use std::time::Instant;
 
@@ -176,10 +177,12 @@ impl Scene {
             });
         }
         let positions = std::mem::take(&mut self.candidate);
-        // A converged corrector leaves the loads at its equilibrium in `self.node_loads` and
-        // the residual force there in `total.residual` (`correct_once`): not computed again.
+        // A converged corrector leaves the loads at its equilibrium in `self.node_loads`, and
+        // the summary and the residual force there (`correct_once`): not computed again.
+        let summary = self.corrected_summary.take();
         let outputs = if corrected_here {
-            self.outputs_under_loads(&positions, &target, Some(total.residual))
+            let known = summary.map(|s| (s, total.residual));
+            self.outputs_under_loads(&positions, &target, known)
         } else {
             self.outputs_for(&positions, &target)?
         };
@@ -303,6 +306,7 @@ impl Scene {
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
+        self.corrected_summary = None;
         self.ensure_warm_step()?;
         self.allow_lu(target, false);
         let warm = self.warm.as_mut().expect("built above");
@@ -366,7 +370,17 @@ impl Scene {
                 target,
                 &mut self.node_loads,
             )?;
-            total.residual = self.residual_force_of(&self.candidate);
+            // The outputs' summary from the same pass over the twines as the residual force.
+            let (summary, residual) = Summary::compute_with_residual(
+                self.geometry.net(),
+                self.energy.law(),
+                self.energy.bending(),
+                &self.candidate,
+                &self.node_loads,
+                &mut self.nodal,
+            );
+            total.residual = residual;
+            self.corrected_summary = Some(summary);
         }
         Ok(report.termination.converged())
     }

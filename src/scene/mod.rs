@@ -109,6 +109,11 @@ pub struct Scene {
     node_loads: Vec<Vector3<f64>>,
     unknowns: Vec<f64>,
     candidate: Vec<Vector3<f64>>,
+    /// Scratch: per-node forces of the outputs' pass over the twines.
+    nodal: Vec<Vector3<f64>>,
+    /// The summary of `candidate` where the last corrector run converged, computed with its
+    /// residual force (`correct_once`), for the step's outputs.
+    corrected_summary: Option<Summary>,
     last_report: SolveReport,
     /// What the scene's parts take, for the memory limit of the workspaces built on demand.
     memory: MemoryEstimate,
@@ -247,6 +252,8 @@ impl Scene {
             node_loads: vec![Vector3::zeros(); n],
             unknowns: Vec::new(),
             candidate: Vec::with_capacity(n),
+            nodal: Vec::new(),
+            corrected_summary: None,
             geometry,
             last_report: SolveReport::without_work(
                 Termination::MaxIterations,
@@ -449,18 +456,27 @@ impl Scene {
         Ok(self.outputs_under_loads(positions, inputs, None))
     }
 
-    /// Outputs of `positions` at `inputs` with `self.node_loads` the loads there, and the
-    /// residual force (`residual_force_of(positions)`) when the caller has it already.
+    /// Outputs of `positions` at `inputs` with `self.node_loads` the loads there, and their
+    /// summary with the residual force (`Summary::compute_with_residual`) when the caller
+    /// has them already.
     fn outputs_under_loads(
         &mut self,
         positions: &[Vector3<f64>],
         inputs: &Inputs,
-        residual: Option<f64>,
+        known: Option<(Summary, f64)>,
     ) -> Outputs {
         let net = self.geometry.net();
         let (law, bending) = (self.energy.law(), self.energy.bending());
-        let summary = Summary::compute_with(net, law, bending, positions, &self.node_loads);
-        let residual = residual.unwrap_or_else(|| self.residual_force_of(positions));
+        let (summary, residual) = known.unwrap_or_else(|| {
+            Summary::compute_with_residual(
+                net,
+                law,
+                bending,
+                positions,
+                &self.node_loads,
+                &mut self.nodal,
+            )
+        });
         let applied_load = self
             .node_loads
             .iter()
