@@ -107,7 +107,7 @@ pub struct CorrectorParams {
     /// Chord steps `δ = −M⁻¹ R` with the kept factorisation `M` (no linearisation, no Krylov
     /// product: one preconditioner solve and one residual each) are taken first while each
     /// cuts `‖R‖₂` to at most this fraction; the first that does not hands over to Newton
-    /// (kept where it still lowered `‖R‖₂`). 0: no chord steps.
+    /// (discarded). 0: no chord steps.
     pub chord_contraction: f64,
 }
 
@@ -264,10 +264,11 @@ impl Corrector {
                 let trial_potential = system.residual(&self.trial, &mut self.trial_r);
                 evaluations.gradients += 1;
                 let trial_norm = norm(&self.trial_r);
-                let lowered = trial_norm.is_finite() && trial_norm < r_norm;
-                chord = lowered && trial_norm <= params.chord_contraction * r_norm;
+                // One that does not contract is discarded: kept where it merely lowered ‖R‖₂,
+                // the Newton iterations after it took longer (BENCHMARKS.md, *Chord steps*).
+                chord = trial_norm.is_finite() && trial_norm <= params.chord_contraction * r_norm;
                 self.chord_contracts = chord;
-                if lowered {
+                if chord {
                     potential = trial_potential;
                     previous_norm = r_norm;
                     r_norm = trial_norm;
