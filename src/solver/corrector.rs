@@ -228,6 +228,9 @@ impl Corrector {
         let mut iterations = 0;
         let chord_allowed = params.chord_contraction > 0.0;
         let mut chord = chord_allowed && self.chord_contracts;
+        // Whether `self.step` holds `M⁻¹(−R)` at the current point with the kept factor (a
+        // discarded chord step): the Newton solve's first preconditioned residual.
+        let mut preconditioned_rhs;
         if self.renew_first > 0 {
             self.renew_first -= 1;
             self.stale = true;
@@ -251,6 +254,7 @@ impl Corrector {
                 return finish(stop, iterations, measure, evaluations, work);
             }
             iterations += 1;
+            preconditioned_rhs = false;
             if chord && !self.stale && system.factorised() {
                 // A chord step with the kept factorisation: δ = −M⁻¹ R.
                 work.chord_steps += 1;
@@ -268,6 +272,7 @@ impl Corrector {
                 // the Newton iterations after it took longer (BENCHMARKS.md, *Chord steps*).
                 chord = trial_norm.is_finite() && trial_norm <= params.chord_contraction * r_norm;
                 self.chord_contracts = chord;
+                preconditioned_rhs = !chord;
                 if chord {
                     potential = trial_potential;
                     previous_norm = r_norm;
@@ -295,6 +300,7 @@ impl Corrector {
                 fresh = true;
                 chord = chord_allowed;
                 self.chord_contracts = true;
+                preconditioned_rhs = false;
             }
             // Eisenstat–Walker choice 2 (γ = 0.9, exponent 2), safeguarded.
             if previous_norm.is_finite() {
@@ -309,7 +315,8 @@ impl Corrector {
             // The max nodal measure is at most the 2-norm: a tenth of the tolerance in the
             // 2-norm is linear accuracy the tolerance cannot see.
             let floor = 0.1 * params.tolerance;
-            let (converged, products) = self.linear_solve(system, forcing, floor, params);
+            let (converged, products) =
+                self.linear_solve(system, forcing, floor, params, preconditioned_rhs);
             work.products += products;
             let products = if converged || fresh {
                 products
@@ -329,7 +336,7 @@ impl Corrector {
                 chord = chord_allowed;
                 self.chord_contracts = true;
                 // Not converged even so: the best iterate is still a descent direction to try.
-                let (_, p) = self.linear_solve(system, forcing, floor, params);
+                let (_, p) = self.linear_solve(system, forcing, floor, params, false);
                 work.products += p;
                 p
             };
@@ -451,11 +458,11 @@ impl Corrector {
             max_products,
             ..Default::default()
         };
-        let (mut converged, mut products) = self.linear_solve(system, rtol, 0.0, &params);
+        let (mut converged, mut products) = self.linear_solve(system, rtol, 0.0, &params, false);
         if !converged && !fresh {
             system.refactorise()?;
             factorisations += 1;
-            let (c, p) = self.linear_solve(system, rtol, 0.0, &params);
+            let (c, p) = self.linear_solve(system, rtol, 0.0, &params, false);
             converged = c;
             products += p;
         }
@@ -464,23 +471,24 @@ impl Corrector {
     }
 
     /// `J δ = −R` (rhs in `self.rhs`, δ into `self.step`) to `forcing` relative or `floor`
-    /// absolute accuracy: (converged, products).
+    /// absolute accuracy: (converged, products). `preconditioned`: `self.step` holds `M⁻¹`
+    /// of the rhs already (CG then skips that application).
     fn linear_solve<S: FactoredSystem>(
         &mut self,
         system: &mut S,
         forcing: f64,
         floor: f64,
         params: &CorrectorParams,
+        preconditioned: bool,
     ) -> (bool, usize) {
         if system.symmetric() {
-            let report = self.cg.solve(
-                &mut Linearised(system),
-                &self.rhs,
-                &mut self.step,
-                forcing,
-                floor,
-                params.max_products,
-            );
+            let (a, b, x) = (&mut Linearised(system), &self.rhs, &mut self.step);
+            let report = if preconditioned {
+                self.cg
+                    .solve_given_first(a, b, x, forcing, floor, params.max_products)
+            } else {
+                self.cg.solve(a, b, x, forcing, floor, params.max_products)
+            };
             (report.converged, report.products)
         } else {
             // GMRES stops at ‖r‖₂ ≤ rtol ‖b‖₂: the same test as CG's max(η ‖b‖₂, floor).

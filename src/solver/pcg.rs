@@ -59,6 +59,38 @@ impl Pcg {
         atol: f64,
         max_products: usize,
     ) -> KrylovReport {
+        self.solve_from(a, b, x, rtol, atol, max_products, false)
+    }
+
+    /// As [`Pcg::solve`] where `x` holds `M⁻¹ b` on entry (the caller has applied the
+    /// preconditioner to `b` already, as a chord step does): one preconditioner application
+    /// fewer, the same iterates.
+    pub fn solve_given_first<A: LinearOperator>(
+        &mut self,
+        a: &mut A,
+        b: &[f64],
+        x: &mut [f64],
+        rtol: f64,
+        atol: f64,
+        max_products: usize,
+    ) -> KrylovReport {
+        self.solve_from(a, b, x, rtol, atol, max_products, true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve_from<A: LinearOperator>(
+        &mut self,
+        a: &mut A,
+        b: &[f64],
+        x: &mut [f64],
+        rtol: f64,
+        atol: f64,
+        max_products: usize,
+        given_first: bool,
+    ) -> KrylovReport {
+        if given_first {
+            self.z.copy_from_slice(x);
+        }
         x.iter_mut().for_each(|v| *v = 0.0);
         self.best.iter_mut().for_each(|v| *v = 0.0);
         self.r.copy_from_slice(b);
@@ -72,8 +104,10 @@ impl Pcg {
         if report.converged || !best.is_finite() {
             return report;
         }
-        self.z.copy_from_slice(&self.r);
-        a.precondition(&mut self.z);
+        if !given_first {
+            self.z.copy_from_slice(&self.r);
+            a.precondition(&mut self.z);
+        }
         self.p.copy_from_slice(&self.z);
         let mut rz = dot(&self.r, &self.z);
         while report.products < max_products {
@@ -166,6 +200,37 @@ mod tests {
             .sqrt();
         // The stopping rule itself: ‖b − Ax‖₂ ≤ 1e-12 ‖b‖₂ (‖b‖₂ ≈ 5.5), recomputed.
         assert!(err <= 1e-12 * 5.6, "{err}");
+    }
+
+    /// Counts its preconditioner applications.
+    struct Counted(Laplacian, usize);
+
+    impl LinearOperator for Counted {
+        fn apply(&mut self, v: &[f64], out: &mut [f64]) {
+            self.0.apply(v, out)
+        }
+        fn precondition(&mut self, v: &mut [f64]) {
+            self.1 += 1;
+            self.0.precondition(v)
+        }
+    }
+
+    /// Given `M⁻¹ b` in `x`, CG takes the same iterates bit for bit with one preconditioner
+    /// application fewer.
+    #[test]
+    fn a_given_first_preconditioned_residual_saves_one_application() {
+        let n = 60;
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.21).cos()).collect();
+        let mut plain = Counted(Laplacian { n }, 0);
+        let mut x = vec![0.0; n];
+        let report = Pcg::new(n).solve(&mut plain, &b, &mut x, 1e-10, 0.0, 200);
+        let mut given = Counted(Laplacian { n }, 0);
+        let mut y = b.clone();
+        given.0.precondition(&mut y);
+        let report_given = Pcg::new(n).solve_given_first(&mut given, &b, &mut y, 1e-10, 0.0, 200);
+        assert_eq!(report, report_given);
+        assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()));
+        assert_eq!(given.1 + 1, plain.1);
     }
 
     #[test]
