@@ -482,13 +482,15 @@ impl Corrector {
         preconditioned: bool,
     ) -> (bool, usize) {
         if system.symmetric() {
-            let (a, b, x) = (&mut Linearised(system), &self.rhs, &mut self.step);
-            let report = if preconditioned {
-                self.cg
-                    .solve_given_first(a, b, x, forcing, floor, params.max_products)
-            } else {
-                self.cg.solve(a, b, x, forcing, floor, params.max_products)
-            };
+            let report = self.cg.solve_with_first(
+                &mut Linearised(system),
+                &self.rhs,
+                &mut self.step,
+                forcing,
+                floor,
+                params.max_products,
+                preconditioned,
+            );
             (report.converged, report.products)
         } else {
             // GMRES stops at ‖r‖₂ ≤ rtol ‖b‖₂: the same test as CG's max(η ‖b‖₂, floor).

@@ -59,26 +59,14 @@ impl Pcg {
         atol: f64,
         max_products: usize,
     ) -> KrylovReport {
-        self.solve_from(a, b, x, rtol, atol, max_products, false)
+        self.solve_with_first(a, b, x, rtol, atol, max_products, false)
     }
 
-    /// As [`Pcg::solve`] where `x` holds `M⁻¹ b` on entry (the caller has applied the
-    /// preconditioner to `b` already, as a chord step does): one preconditioner application
-    /// fewer, the same iterates.
-    pub fn solve_given_first<A: LinearOperator>(
-        &mut self,
-        a: &mut A,
-        b: &[f64],
-        x: &mut [f64],
-        rtol: f64,
-        atol: f64,
-        max_products: usize,
-    ) -> KrylovReport {
-        self.solve_from(a, b, x, rtol, atol, max_products, true)
-    }
-
+    /// As [`Pcg::solve`]; with `given_first`, `x` holds `M⁻¹ b` on entry (the caller has
+    /// applied the preconditioner to `b` already, as a chord step does): one preconditioner
+    /// application fewer, the same iterates.
     #[allow(clippy::too_many_arguments)]
-    fn solve_from<A: LinearOperator>(
+    pub fn solve_with_first<A: LinearOperator>(
         &mut self,
         a: &mut A,
         b: &[f64],
@@ -227,7 +215,8 @@ mod tests {
         let mut given = Counted(Laplacian { n }, 0);
         let mut y = b.clone();
         given.0.precondition(&mut y);
-        let report_given = Pcg::new(n).solve_given_first(&mut given, &b, &mut y, 1e-10, 0.0, 200);
+        let report_given =
+            Pcg::new(n).solve_with_first(&mut given, &b, &mut y, 1e-10, 0.0, 200, true);
         assert_eq!(report, report_given);
         assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()));
         assert_eq!(given.1 + 1, plain.1);
