@@ -367,7 +367,7 @@ impl Scenario {
         let seconds = t.elapsed().as_secs_f64();
         let r = scene.last_report();
         format!(
-            "| {} | {}{}{} | {change} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {}{}{} | {change} | {} | {} | {} | {} | {} | {} | {} |",
             self.net.label(),
             self.loads.label(),
             match self.method {
@@ -381,6 +381,7 @@ impl Scenario {
             ms(seconds),
             r.iterations,
             r.factorisations,
+            r.krylov_products,
             r.load_updates,
             r.substeps,
             match result {
@@ -398,8 +399,8 @@ impl Run {
     }
 
     pub fn single_header() -> &'static str {
-        "| net | loads | change | time ms | iterations | factorisations | load updates | sub-steps | result |\n\
-         |---|---|---|---|---|---|---|---|---|"
+        "| net | loads | change | time ms | iterations | factorisations | Krylov products | load updates | sub-steps | result |\n\
+         |---|---|---|---|---|---|---|---|---|---|"
     }
 
     pub fn table_row(&self) -> String {
