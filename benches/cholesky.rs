@@ -151,6 +151,16 @@ fn variants(md: &mut String, repeats: usize) {
         ),
         ("paper 100×52", CodendSpec::paper(), 0.8),
     ];
+    let mut lu_md = format!(
+        "\n### codend's supernodal LU: the Morison preconditioner's factorisation\n\n\
+         The same Hessians factorised as an LU without pivoting (`factorise_lu` with both \
+         triangles the Hessian's: the factorisation the corrector runs on the Morison Jacobian, \
+         `supernodal_lu.rs`, on the Cholesky's structure), timed in the same loop as the \
+         supernodal Cholesky beside it; medians of {repeats}.\n\n\
+         | net | reduction | unknowns | LU numeric ms | Cholesky numeric ms | f32 LU numeric ms | f32 Cholesky numeric ms |\n\
+         |---|---|---|---|---|---|---|\n"
+    );
+    let mut lu_times = Vec::new();
     for (label, spec, radius) in nets {
         let config = SceneConfig {
             net: NetSource::Codend(spec),
@@ -209,7 +219,16 @@ fn variants(md: &mut String, repeats: usize) {
                 chol.set_precision(precision);
                 let (mut numeric, mut solve, mut faer) = (Vec::new(), Vec::new(), Vec::new());
                 let mut faer_numeric = Vec::new();
+                let mut lu = Vec::new();
                 for _ in 0..repeats {
+                    if variant == Variant::Supernodal {
+                        // The Hessian as an LU's two triangles: the factorisation of the
+                        // Morison Jacobian's preconditioner on the same structure.
+                        let t = Instant::now();
+                        chol.factorise_lu(&values, &values)
+                            .expect("regular leading minors at equilibrium");
+                        lu.push(t.elapsed().as_secs_f64() * 1e3);
+                    }
                     let t = Instant::now();
                     chol.factorise_by_faer(&values)
                         .expect("positive definite at equilibrium");
@@ -233,8 +252,16 @@ fn variants(md: &mut String, repeats: usize) {
                     median(faer),
                     median(faer_numeric),
                 ));
+                lu_times.push(if lu.is_empty() { f64::NAN } else { median(lu) });
             }
             let [double, single, simplicial] = [times[0], times[1], times[2]];
+            writeln!(
+                lu_md,
+                "| {label} | {reduction} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                pattern.dim, lu_times[0], double.0, lu_times[1], single.0
+            )
+            .unwrap();
+            lu_times.clear();
             writeln!(
                 md,
                 "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
@@ -253,4 +280,5 @@ fn variants(md: &mut String, repeats: usize) {
             .unwrap();
         }
     }
+    md.push_str(&lu_md);
 }

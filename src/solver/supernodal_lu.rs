@@ -45,8 +45,32 @@ impl LuPlan {
     /// Factorises the matrix whose stored lower-triangle entries `(i, j)` (pattern order) are
     /// `lower` and whose transposed entries `(j, i)` are `upper` (the diagonal in both) into
     /// `l` and `u` (`Uᵀ`), the supernodal values of `solve`'s layout; `scratch` as for
-    /// [`FactorPlan::factorise`]. `false` at a pivot that is not a finite nonzero number.
+    /// [`FactorPlan::factorise`]. `false` at a pivot that is not a finite nonzero number. Its
+    /// loops are compiled for the widest vector instructions the processor has (pulp's runtime
+    /// dispatch, as the Cholesky factorisation's and the solves').
     pub fn factorise<T: FactorScalar>(
+        &self,
+        numeric: &FactorPlan,
+        solve: &SolvePlan,
+        matrix: (&[f64], &[f64]),
+        factors: (&mut [T], &mut [T]),
+        work: &mut FactorWork,
+        scratch: (&mut [T], &mut [T]),
+    ) -> bool {
+        pulp::Arch::new().dispatch(FactoriseLu {
+            plan: self,
+            numeric,
+            solve,
+            matrix,
+            factors,
+            work,
+            scratch,
+        })
+    }
+
+    /// [`LuPlan::factorise`] inside the dispatch.
+    #[inline(always)]
+    fn factorise_here<T: FactorScalar>(
         &self,
         numeric: &FactorPlan,
         solve: &SolvePlan,
@@ -76,6 +100,33 @@ impl LuPlan {
                 u,
                 scratch: (scratch, dense),
             },
+        )
+    }
+}
+
+/// The arguments of an LU factorisation, for pulp's dispatch.
+struct FactoriseLu<'a, 'b, T> {
+    plan: &'a LuPlan,
+    numeric: &'a FactorPlan,
+    solve: &'a SolvePlan,
+    matrix: (&'a [f64], &'a [f64]),
+    factors: (&'b mut [T], &'b mut [T]),
+    work: &'b mut FactorWork,
+    scratch: (&'b mut [T], &'b mut [T]),
+}
+
+impl<T: FactorScalar> pulp::WithSimd for FactoriseLu<'_, '_, T> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
+        self.plan.factorise_here(
+            self.numeric,
+            self.solve,
+            self.matrix,
+            self.factors,
+            self.work,
+            self.scratch,
         )
     }
 }
