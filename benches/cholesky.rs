@@ -160,7 +160,6 @@ fn variants(md: &mut String, repeats: usize) {
          | net | reduction | unknowns | LU numeric ms | Cholesky numeric ms | f32 LU numeric ms | f32 Cholesky numeric ms |\n\
          |---|---|---|---|---|---|---|\n"
     );
-    let mut lu_times = Vec::new();
     for (label, spec, radius) in nets {
         let config = SceneConfig {
             net: NetSource::Codend(spec),
@@ -207,8 +206,8 @@ fn variants(md: &mut String, repeats: usize) {
             } else {
                 "simplicial"
             };
-            // (numeric, codend's solve, faer's solve, faer's numeric) of each variant and
-            // precision.
+            // (numeric, codend's solve, faer's solve, faer's numeric, LU numeric) of each
+            // variant and precision.
             let mut times = Vec::new();
             for (variant, precision) in [
                 (Variant::Supernodal, Precision::Double),
@@ -251,17 +250,16 @@ fn variants(md: &mut String, repeats: usize) {
                     median(solve),
                     median(faer),
                     median(faer_numeric),
+                    if lu.is_empty() { f64::NAN } else { median(lu) },
                 ));
-                lu_times.push(if lu.is_empty() { f64::NAN } else { median(lu) });
             }
             let [double, single, simplicial] = [times[0], times[1], times[2]];
             writeln!(
                 lu_md,
                 "| {label} | {reduction} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
-                pattern.dim, lu_times[0], double.0, lu_times[1], single.0
+                pattern.dim, double.4, double.0, single.4, single.0
             )
             .unwrap();
-            lu_times.clear();
             writeln!(
                 md,
                 "| {label} | {reduction} | {} | {auto} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",

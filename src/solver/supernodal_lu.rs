@@ -67,41 +67,6 @@ impl LuPlan {
             scratch,
         })
     }
-
-    /// [`LuPlan::factorise`] inside the dispatch.
-    #[inline(always)]
-    fn factorise_here<T: FactorScalar>(
-        &self,
-        numeric: &FactorPlan,
-        solve: &SolvePlan,
-        (lower, upper): (&[f64], &[f64]),
-        (l, u): (&mut [T], &mut [T]),
-        work: &mut FactorWork,
-        (scratch, dense): (&mut [T], &mut [T]),
-    ) -> bool {
-        l.fill(T::default());
-        u.fill(T::default());
-        for (((&p, &t), &lo), &up) in numeric
-            .assembly
-            .iter()
-            .zip(&self.transposed)
-            .zip(lower)
-            .zip(upper)
-        {
-            let (below, above) = if t { (up, lo) } else { (lo, up) };
-            l[p as usize] = T::from_f64(below);
-            u[p as usize] = T::from_f64(above);
-        }
-        numeric.left_looking(
-            solve,
-            work,
-            &mut LuKernel {
-                l,
-                u,
-                scratch: (scratch, dense),
-            },
-        )
-    }
 }
 
 /// The arguments of an LU factorisation, for pulp's dispatch.
@@ -120,13 +85,36 @@ impl<T: FactorScalar> pulp::WithSimd for FactoriseLu<'_, '_, T> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
-        self.plan.factorise_here(
-            self.numeric,
-            self.solve,
-            self.matrix,
-            self.factors,
-            self.work,
-            self.scratch,
+        let FactoriseLu {
+            plan,
+            numeric,
+            solve,
+            matrix: (lower, upper),
+            factors: (l, u),
+            work,
+            scratch: (scratch, dense),
+        } = self;
+        l.fill(T::default());
+        u.fill(T::default());
+        for (((&p, &t), &lo), &up) in numeric
+            .assembly
+            .iter()
+            .zip(&plan.transposed)
+            .zip(lower)
+            .zip(upper)
+        {
+            let (below, above) = if t { (up, lo) } else { (lo, up) };
+            l[p as usize] = T::from_f64(below);
+            u[p as usize] = T::from_f64(above);
+        }
+        numeric.left_looking(
+            solve,
+            work,
+            &mut LuKernel {
+                l,
+                u,
+                scratch: (scratch, dense),
+            },
         )
     }
 }
