@@ -5,7 +5,10 @@
 //!
 //! `cargo bench --bench towing` (CODEND_BENCH_QUICK=1: the 50×26 net only, shorter runs);
 //! `CODEND_TOWING_BUDGET=S` caps each scenario's wall time (default 120 s; the steps done are
-//! reported). Writes target/bench/towing.md for BENCHMARKS.md.
+//! reported); `CODEND_TOWING_FILTER=TEXT` runs the scenarios whose name contains it (and the
+//! single changes whose scenario or label does); `CODEND_TOWING_SINGLES=off` skips the single
+//! changes (for instruction counts of the paths alone). Writes target/bench/towing.md for
+//! BENCHMARKS.md.
 
 mod common;
 
@@ -17,6 +20,7 @@ fn main() {
     let quick = common::quick();
     let budget = common::env_usize("CODEND_TOWING_BUDGET", 120) as f64;
     let filter = std::env::var("CODEND_TOWING_FILTER").unwrap_or_default();
+    let singles = std::env::var("CODEND_TOWING_SINGLES").as_deref() != Ok("off");
     let methods: Vec<StepMethod> = match std::env::var("CODEND_TOWING_METHOD").as_deref() {
         Ok("new") => vec![StepMethod::PredictorCorrector],
         Ok("previous") => vec![StepMethod::Minimise],
@@ -64,7 +68,7 @@ fn main() {
     let _ = writeln!(md, "{}", Run::single_header());
     for &net in nets {
         for (label, scenario) in methods.iter().flat_map(|&m| single_changes(net, m)) {
-            if !scenario.name().contains(&filter) && !label.contains(&filter) {
+            if !singles || !scenario.name().contains(&filter) && !label.contains(&filter) {
                 continue;
             }
             let row = scenario.single_step_row(label);

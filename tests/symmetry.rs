@@ -5,7 +5,7 @@
 
 mod common;
 
-use codend::model::{KnotBending, LoadModel, Parity, TotalEnergy, TwineLaw};
+use codend::model::{KnotBending, LoadModel, Parity, SlackStiffness, TotalEnergy, TwineLaw};
 use codend::net::{reflect, Codend, MeshType, Mirror, NetFile, Opening};
 use codend::scene::{Inputs, NetSource, Scene, SceneConfig, Symmetry};
 use common::symmetric::{
@@ -200,6 +200,105 @@ fn a_folded_energy_with_knot_bending_keeps_its_bending_hessian() {
         .collect();
     let g = gradient(&energy, &z);
     assert_hessian_of_the_gradient(&energy, &z, &g);
+}
+
+/// The terms the warm steps' preconditioner corrects for a twine that went slack or taut
+/// (`scene/twine_flips.rs`) are the Hessian's own: with the slack regularisation's sideways
+/// part off, the Hessian's change from no regularisation to its full scale is the sum over
+/// the slack twines of `a_k w_k wᵀ_k`, `a_k` the axial stiffness `hessian_values_and_twine_states` records
+/// and `w_k` the twine's direction folded onto the unknowns by `gather_node`, on the whole
+/// net and folded; and a taut twine's axial stiffness is the derivative of its tension along
+/// its length (central differences of the law).
+#[test]
+fn the_flipped_twines_rank_one_terms_are_the_hessians_own() {
+    let slack = SlackStiffness {
+        axial_fraction: 1e-3,
+        sideways_fraction: 0.0,
+    };
+    for folded in [false, true] {
+        let (codend, mut energy) = small_codend_energy(ELLIPSE, slack);
+        if folded {
+            let mirror = Mirror::of(&codend.net).expect("the ellipse is mirror symmetric");
+            energy.set_mirror(Some(&mirror));
+        }
+        let mut rng = SmallRng::seed_from_u64(5);
+        let z: Vec<f64> = (0..energy.dim())
+            .map(|_| rng.gen_range(-1e-3..1e-3))
+            .collect();
+        energy.set_slack_scale(1.0);
+        let full = dense_hessian(&energy, &z);
+        let (mut axial, mut state) = (Vec::new(), Vec::new());
+        let mut values = vec![0.0; energy.pattern().row_idx.len()];
+        energy.hessian_values_and_twine_states(&z, &mut values, &mut axial, &mut state);
+        let mut plain = vec![0.0; values.len()];
+        energy.hessian_values(&z, &mut plain);
+        assert_eq!(values, plain, "the same Hessian with the states recorded");
+        energy.set_slack_scale(0.0);
+        let none = dense_hessian(&energy, &z);
+        energy.set_slack_scale(1.0);
+        let n = energy.dim();
+        let mut sum = nalgebra::DMatrix::<f64>::zeros(n, n);
+        let (mut slack_twines, mut taut_twines) = (0, 0);
+        let mut positions = Vec::new();
+        energy.positions(&z, &mut positions);
+        for k in 0..state.len() {
+            let u = energy.twine_direction(&z, k);
+            let (a, b) = energy.twine_ends(k);
+            match state[k] {
+                0 => {
+                    slack_twines += 1;
+                    let mut w = vec![0.0; n];
+                    energy.gather_node(a, &(-u), &mut w);
+                    energy.gather_node(b, &u, &mut w);
+                    let w = nalgebra::DVector::from_vec(w);
+                    sum += &w * w.transpose() * axial[k];
+                }
+                1 if !folded => {
+                    taut_twines += 1;
+                    let l0 = codend.net.twines[k].rest_length;
+                    let t = (positions[b] - positions[a]).norm() / l0;
+                    let h = 1e-6;
+                    let law = energy.law();
+                    let fd = (law.tension(t + h) - law.tension(t - h)) / (2.0 * h * l0);
+                    // Central differences of a polynomial law: truncation h²·W''''/6 and
+                    // rounding ε·T/h, both below 1e-6 of the stiffness.
+                    assert!(
+                        (axial[k] - fd).abs() <= 1e-6 * fd.abs(),
+                        "twine {k} at t = {t}: {} against {fd}",
+                        axial[k]
+                    );
+                }
+                _ => {}
+            }
+        }
+        assert!(
+            slack_twines > 10,
+            "{slack_twines} slack twines: a case with some"
+        );
+        assert!(
+            folded || taut_twines > 10,
+            "{taut_twines} taut twines: a case with some"
+        );
+        let scale = full.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let change = &full - &none;
+        let g = gradient(&energy, &z);
+        for i in 0..n {
+            for j in 0..n {
+                // The kept diagonal of a plane node's reversed component (its gradient is 0 by
+                // construction, no twine's direction reaches it) is the fold's, not a twine's.
+                if folded && i == j && g[i] == 0.0 {
+                    continue;
+                }
+                // Sums of a dozen terms of size ≤ `scale`: rounding below 1e-12 of it.
+                assert!(
+                    (change[(i, j)] - sum[(i, j)]).abs() <= 1e-12 * scale,
+                    "folded {folded}, ({i}, {j}): {} against {}",
+                    change[(i, j)],
+                    sum[(i, j)]
+                );
+            }
+        }
+    }
 }
 
 fn yawed(degrees: f64, speed: f64) -> Vector3<f64> {

@@ -371,6 +371,37 @@ impl TotalEnergy {
             - self.displacement(z, self.node_unknown[a])
     }
 
+    /// Adds the force `force` (N) on node `node` alone to `out` as [`TotalEnergy::gather`]
+    /// does (nothing for a fixed node).
+    pub fn gather_node(&self, node: usize, force: &Vector3<f64>, out: &mut [f64]) {
+        let f = self.node_unknown[node];
+        if f == FIXED {
+            return;
+        }
+        match &self.fold {
+            Some(fold) => fold.add_folded_block(f, force, out),
+            None => {
+                for c in 0..3 {
+                    out[3 * f + c] += force[c];
+                }
+            }
+        }
+    }
+
+    /// The unit direction of twine `k` at `z` (from its first end to its second).
+    pub fn twine_direction(&self, z: &[f64], k: usize) -> Vector3<f64> {
+        let d = match &self.fold {
+            Some(fold) => fold.at(z, |full| self.twine_vector(full, k)),
+            None => self.twine_vector(z, k),
+        };
+        d / d.norm()
+    }
+
+    /// Node ends `(a, b)` of twine `k`.
+    pub fn twine_ends(&self, k: usize) -> (usize, usize) {
+        self.ends[k]
+    }
+
     /// `I(z) − I(0)`'s load part dropped to a constant: `Σ l0 W(L/l0) − Σ f·z`, J.
     pub fn value(&self, z: &[f64]) -> f64 {
         match &self.fold {

@@ -19,6 +19,7 @@
 use super::config::{Method, NetSource, SceneConfig, SolverSettings};
 use super::geometry::NetGeometry;
 pub use super::memory_error::MemoryError;
+use super::twine_flips::MAX_FLIPS;
 use super::{Scene, SceneError};
 use crate::net::{Codend, CodendSpec, MeshType, Net};
 use crate::solver::CholeskyError;
@@ -266,16 +267,17 @@ impl MemoryEstimate {
             0
         };
         // Hessian and factorised copy and the factor's pattern copy; CG's 6 vectors, flexible
-        // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7; per node the residual's
-        // positions, loads, linearisation point, direction and load change, and the
-        // predictor's four equilibria and extrapolation; per twine the load Jacobian's 3×3
-        // block; the factor's analysis. (The sensitivities' block workspace is checked when
-        // it is built, `Scene::tangents_of_half`.)
+        // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7, the flipped twines'
+        // correction's two per flip; per node the residual's positions, loads, linearisation
+        // point, direction and load change, and the predictor's four equilibria and
+        // extrapolation; per twine the load Jacobian's 3×3 block and the correction's two
+        // axial stiffnesses and states (3 words); the factor's analysis. (The sensitivities'
+        // block workspace is checked when it is built, `Scene::tangents_of_half`.)
         let warm_rest = bytes(&[
             (entries, 3 * WORD),
-            (unknowns, (6 + 43 + 7) * WORD),
+            (unknowns, (6 + 43 + 7 + 2 * MAX_FLIPS as u64) * WORD),
             (n, 10 * VECTOR),
-            (t, 9 * WORD),
+            (t, (9 + 3) * WORD),
         ])
         .saturating_add(factor_analysis);
         let warm = warm_rest.saturating_add(factor_minimum / 2);

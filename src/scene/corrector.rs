@@ -16,6 +16,7 @@ use super::budget::{analysis_error, limit_bytes};
 use super::geometry::NetGeometry;
 use super::jacobian_lu::JacobianAssembly;
 use super::loads::{LoadJacobian, SceneLoads};
+use super::twine_flips::TwineFlips;
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
 use crate::solver::{
@@ -58,6 +59,8 @@ pub(crate) struct LinearPart {
     /// storage fits in the memory limit: [`Scene::allow_lu`]); else the elastic Hessian's
     /// Cholesky factor preconditions.
     lu_allowed: bool,
+    /// The kept factorisation's correction for the twines flipped since it was formed.
+    flips: TwineFlips,
 }
 
 impl WarmStep {
@@ -88,6 +91,7 @@ impl WarmStep {
                 equilibrium: None,
                 jacobian: None,
                 lu_allowed: false,
+                flips: TwineFlips::new(p.dim),
             },
             block: None,
         })
@@ -109,6 +113,7 @@ impl WarmStep {
     pub fn forget_factorisation(&mut self) {
         self.corrector.forget();
         self.linear.factor.invalidate();
+        self.linear.flips.forget();
         self.linear.shift = 0.0;
         self.linear.equilibrium = None;
     }
@@ -234,7 +239,8 @@ impl FactoredSystem for Equilibrium<'_> {
     fn linearise(&mut self, z: &[f64], regularisation: f64) {
         let scale = self.energy.slack_scale();
         self.energy.set_slack_scale(regularisation);
-        self.energy.hessian_values(z, &mut self.linear.hessian);
+        let l = &mut *self.linear;
+        l.flips.linearise(self.energy, z, &mut l.hessian);
         self.energy.set_slack_scale(scale);
         if self.follows {
             self.load_jacobian
@@ -282,6 +288,7 @@ impl FactoredSystem for Equilibrium<'_> {
                     .is_ok();
                 if ok {
                     l.equilibrium = None;
+                    l.flips.at_refactorise();
                     return Ok(());
                 }
             }
@@ -304,14 +311,19 @@ impl FactoredSystem for Equilibrium<'_> {
         {
             Ok(shift) => {
                 l.shift = shift;
+                l.flips.at_refactorise();
                 Ok(())
             }
-            Err(_) => Err("the elastic Hessian could not be factorised".into()),
+            Err(_) => {
+                l.flips.forget();
+                Err("the elastic Hessian could not be factorised".into())
+            }
         }
     }
 
     fn precondition(&mut self, v: &mut [f64]) {
         self.linear.factor.solve_in_place(v);
+        self.linear.flips.apply(&mut self.linear.factor, v);
     }
 }
 

@@ -31,6 +31,7 @@ mod state;
 mod symmetry;
 mod tangent;
 mod turns;
+mod twine_flips;
 mod types;
 
 pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMORY_LIMIT_MB};

@@ -15,6 +15,7 @@ mod cholesky;
 mod corrector;
 mod gmres;
 mod line_search;
+mod low_rank;
 mod newton;
 mod newton_krylov;
 mod pcg;
@@ -31,6 +32,7 @@ pub use cholesky::{
 pub use corrector::{Corrector, CorrectorParams, CorrectorWork, FactoredSystem};
 pub use gmres::{Gmres, GmresReport, LinearOperator};
 pub use line_search::LineSearchParams;
+pub use low_rank::LowRankCorrection;
 pub use newton::{Newton, NewtonParams};
 pub use newton_krylov::{NewtonKrylov, NewtonKrylovParams, NonlinearSystem};
 pub use pcg::{KrylovReport, Pcg};

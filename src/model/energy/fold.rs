@@ -378,6 +378,14 @@ impl Fold {
         }
     }
 
+    /// `y += Pᵀ f` for the force `force` on free node block `f` alone.
+    pub fn add_folded_block(&self, f: usize, force: &Vector3<f64>, y: &mut [f64]) {
+        for (c, &v) in force.iter().enumerate() {
+            let k = 3 * f + c;
+            y[self.target[k]] += self.sign()[k] * v;
+        }
+    }
+
     /// Runs `full(z, g)` on the expanded `y` and folds its gradient into `grad`.
     pub fn gradient<R>(
         &self,

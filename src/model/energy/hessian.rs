@@ -71,24 +71,70 @@ impl TotalEnergy {
     /// Exact Hessian values (slack twines regularised, see [`SlackStiffness`]) in the order of
     /// [`TotalEnergy::pattern`].
     pub fn hessian_values(&self, z: &[f64], values: &mut [f64]) {
-        match &self.fold {
-            Some(fold) => fold.hessian(z, values, |full, sink| self.assemble_hessian(full, sink)),
-            None => self.full_hessian_values(z, values),
-        }
+        self.hessian_values_recording(z, values, |_, _, _| {});
     }
 
-    fn full_hessian_values(&self, z: &[f64], values: &mut [f64]) {
-        values.iter_mut().for_each(|v| *v = 0.0);
-        self.assemble_hessian(z, &mut FullValues(values));
+    /// [`TotalEnergy::hessian_values`], and each twine's axial stiffness in it (N/m, times its
+    /// fold weight: the coefficient of its direction's `uuᵀ` in its block) and state (1 taut,
+    /// 0 slack) in `axial` and `state`; twines the assembly does not run over (folded: those
+    /// that are not representatives) get NaN and 2. The warm steps' correction of their kept
+    /// factor for the twines flipped since (`scene/twine_flips.rs`) reads them.
+    pub fn hessian_values_and_twine_states(
+        &self,
+        z: &[f64],
+        values: &mut [f64],
+        axial: &mut Vec<f64>,
+        state: &mut Vec<u8>,
+    ) {
+        axial.clear();
+        axial.resize(self.ends.len(), f64::NAN);
+        state.clear();
+        state.resize(self.ends.len(), 2);
+        self.hessian_values_recording(z, values, |k, a, taut| {
+            axial[k] = a;
+            state[k] = taut as u8;
+        });
+    }
+
+    fn hessian_values_recording(
+        &self,
+        z: &[f64],
+        values: &mut [f64],
+        record: impl FnMut(usize, f64, bool),
+    ) {
+        match &self.fold {
+            Some(fold) => fold.hessian(z, values, |full, sink| {
+                self.assemble_hessian(full, sink, record)
+            }),
+            None => {
+                values.iter_mut().for_each(|v| *v = 0.0);
+                self.assemble_hessian(z, &mut FullValues(values), record);
+            }
+        }
     }
 
     /// Adds the Hessian blocks at full displacements `z` to `sink`, entry by entry of the full
     /// pattern: the twines' (folded: the representative twines, see
-    /// [`TotalEnergy::for_each_twine`]), then the knots' bending, if any (every corner).
-    fn assemble_hessian(&self, z: &[f64], sink: &mut impl HessianSink) {
+    /// [`TotalEnergy::for_each_twine`]), then the knots' bending, if any (every corner);
+    /// `record(k, axial, taut)` told each twine's weighted axial stiffness and state.
+    fn assemble_hessian(
+        &self,
+        z: &[f64],
+        sink: &mut impl HessianSink,
+        mut record: impl FnMut(usize, f64, bool),
+    ) {
         let cp = &self.pattern.col_ptr;
+        let scale = self.slack_scale.get();
         self.for_each_twine(|k, weight| {
-            let block = self.twine_block(&self.twine_vector(z, k), self.rest[k]) * weight;
+            let (block, axial, taut) = twine_stiffness_parts(
+                &self.law,
+                &self.slack,
+                scale,
+                &self.twine_vector(z, k),
+                self.rest[k],
+            );
+            record(k, axial * weight, taut);
+            let block = block * weight;
             let slot = self.slots[k];
             for f in [slot.lo, slot.hi] {
                 if f == FIXED {
@@ -127,10 +173,24 @@ pub(crate) fn twine_stiffness(
     d: &Vector3<f64>,
     l0: f64,
 ) -> Matrix3<f64> {
+    twine_stiffness_parts(law, slack, scale, d, l0).0
+}
+
+/// [`twine_stiffness`], with its axial stiffness (N/m: the coefficient of `uuᵀ`, `u` the
+/// twine's direction) and whether the twine is taut.
+#[inline]
+fn twine_stiffness_parts(
+    law: &TwineLaw,
+    slack: &SlackStiffness,
+    scale: f64,
+    d: &Vector3<f64>,
+    l0: f64,
+) -> (Matrix3<f64>, f64, bool) {
     let length = d.norm();
     let k1 = law.k[0] * scale;
     if length <= 0.0 {
-        return Matrix3::identity() * (slack.axial_fraction * k1 / l0);
+        let axial = slack.axial_fraction * k1 / l0;
+        return (Matrix3::identity() * axial, axial, false);
     }
     let u = d / length;
     let uu = u * u.transpose();
@@ -144,7 +204,11 @@ pub(crate) fn twine_stiffness(
             slack.sideways_fraction * k1 / length,
         )
     };
-    uu * (axial - sideways) + Matrix3::identity() * sideways
+    (
+        uu * (axial - sideways) + Matrix3::identity() * sideways,
+        axial,
+        t > 1.0,
+    )
 }
 
 #[cfg(test)]
