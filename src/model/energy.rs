@@ -25,6 +25,7 @@ mod bending_terms;
 mod fold;
 mod hessian;
 mod linearised;
+mod reduction;
 
 pub use fold::Parity;
 pub(crate) use hessian::twine_stiffness;
@@ -369,23 +370,6 @@ impl TotalEnergy {
         let (a, b) = self.ends[k];
         self.twine_reference[k] + self.displacement(z, self.node_unknown[b])
             - self.displacement(z, self.node_unknown[a])
-    }
-
-    /// Adds the force `force` (N) on node `node` alone to `out` as [`TotalEnergy::gather`]
-    /// does (nothing for a fixed node).
-    pub fn gather_node(&self, node: usize, force: &Vector3<f64>, out: &mut [f64]) {
-        let f = self.node_unknown[node];
-        if f == FIXED {
-            return;
-        }
-        match &self.fold {
-            Some(fold) => fold.add_folded_block(f, force, out),
-            None => {
-                for c in 0..3 {
-                    out[3 * f + c] += force[c];
-                }
-            }
-        }
     }
 
     /// The unit direction of twine `k` at `z` (from its first end to its second).

@@ -47,11 +47,6 @@ impl LowRankCorrection {
         }
     }
 
-    /// Columns in use (0: no correction).
-    pub fn columns(&self) -> usize {
-        self.columns
-    }
-
     /// Drops every column: solves are `M⁻¹` alone.
     pub fn clear(&mut self) {
         self.columns = 0;
