@@ -33,6 +33,8 @@ pub(crate) struct TwineFlips {
     axial: Vec<f64>,
     state: Vec<u8>,
     correction: LowRankCorrection,
+    /// Scratch: the twines flipped at the last linearisation (at most `MAX_FLIPS`).
+    flipped: Vec<usize>,
 }
 
 impl TwineFlips {
@@ -43,36 +45,46 @@ impl TwineFlips {
             axial: Vec::new(),
             state: Vec::new(),
             correction: LowRankCorrection::new(dim, MAX_FLIPS),
+            flipped: Vec::with_capacity(MAX_FLIPS + 1),
         }
     }
 
     /// The Hessian values at `z` into `values`, the twines' states there kept
     /// ([`TotalEnergy::hessian_values_and_twine_states`]), and a column for each twine whose
-    /// state differs from the kept factorisation's (none if more than [`MAX_FLIPS`] do).
+    /// state differs from the kept factorisation's (none if more than [`MAX_FLIPS`] do). A
+    /// twine already corrected at an earlier linearisation on the same factorisation keeps its
+    /// column (its direction there) and its solve with the factor, with its stiffness change
+    /// updated: only the newly flipped twines cost a solve. Measured in instructions
+    /// (callgrind, BENCHMARKS.md, *The flipped twines' columns kept*): the paper net's towing
+    /// at 10 Hz under the paper loads −6.5 %, the 50×26 net's under Morison drag −2.3 %.
     pub fn linearise(&mut self, energy: &TotalEnergy, z: &[f64], values: &mut [f64]) {
         energy.hessian_values_and_twine_states(z, values, &mut self.axial, &mut self.state);
-        self.correction.clear();
+        self.flipped.clear();
         if self.factor_state.len() != self.state.len() {
+            self.correction.clear();
             return;
         }
         let flipped = |k: &usize| {
             let (now, then) = (self.state[*k], self.factor_state[*k]);
             now != 2 && then != 2 && now != then
         };
-        if (0..self.state.len())
-            .filter(flipped)
-            .nth(MAX_FLIPS)
-            .is_some()
-        {
-            return;
+        self.flipped
+            .extend((0..self.state.len()).filter(flipped).take(MAX_FLIPS + 1));
+        if self.flipped.len() > MAX_FLIPS {
+            self.flipped.clear();
         }
-        for k in (0..self.state.len()).filter(flipped) {
+        self.correction.retain_keys(&self.flipped);
+        for &k in &self.flipped {
+            let c = self.axial[k] - self.factor_axial[k];
+            if self.correction.set_weight(k, c) {
+                continue;
+            }
             let u = energy.twine_direction(z, k);
             if !u.iter().all(|c| c.is_finite()) {
                 continue;
             }
             let (a, b) = energy.twine_ends(k);
-            if let Some(column) = self.correction.push(self.axial[k] - self.factor_axial[k]) {
+            if let Some(column) = self.correction.push_keyed(k, c) {
                 energy.gather_node(a, &(-u), column);
                 energy.gather_node(b, &u, column);
             }

@@ -7,6 +7,11 @@
 //! after the columns are set, `S` (as many rows as columns, a dozen at most) inverted densely.
 //! Each solve after that costs one solve with `M` and two passes over the columns. `M` need
 //! not be symmetric (an LU): only `M⁻¹` is applied.
+//!
+//! Columns may carry a key (`retain_keys`, `set_weight`, `push_keyed`): a column kept from
+//! one set of columns to the next keeps its `Z` column and its entries of `Wᵀ Z`, and only the
+//! new columns are solved for; a new weight costs the dense inversion of `S` alone. The caller
+//! keeps `M` the same while it keeps columns (`clear` at a new factorisation).
 
 use nalgebra::DMatrix;
 
@@ -23,6 +28,13 @@ pub struct LowRankCorrection {
     z: Vec<f64>,
     /// The diagonal of `C`.
     c: Vec<f64>,
+    /// The caller's key of each column in use (`usize::MAX`: none).
+    keys: Vec<usize>,
+    /// Columns `0..solved` have their `Z` column and their entries of `Wᵀ Z` computed with
+    /// the present `M`.
+    solved: usize,
+    /// `Wᵀ Z` of the solved columns, row-major with `capacity` columns a row.
+    wz: Vec<f64>,
     /// `S⁻¹`, row-major, `columns × columns`, once formed.
     s_inverse: Vec<f64>,
     /// Whether `Z` and `S⁻¹` belong to the present columns and factorisation.
@@ -41,6 +53,9 @@ impl LowRankCorrection {
             w: vec![0.0; dim * capacity],
             z: vec![0.0; dim * capacity],
             c: Vec::with_capacity(capacity),
+            keys: Vec::with_capacity(capacity),
+            solved: 0,
+            wz: vec![0.0; capacity * capacity],
             s_inverse: Vec::with_capacity(capacity * capacity),
             formed: false,
             projections: Vec::with_capacity(capacity),
@@ -51,7 +66,70 @@ impl LowRankCorrection {
     pub fn clear(&mut self) {
         self.columns = 0;
         self.c.clear();
+        self.keys.clear();
+        self.solved = 0;
         self.formed = false;
+    }
+
+    /// Drops the columns whose key is not in `keep` (the others keep their order, their `Z`
+    /// columns and their entries of `Wᵀ Z`).
+    pub fn retain_keys(&mut self, keep: &[usize]) {
+        let (dim, cap) = (self.dim, self.capacity);
+        let kept: Vec<usize> = (0..self.columns)
+            .filter(|&i| keep.contains(&self.keys[i]))
+            .collect();
+        if kept.len() == self.columns {
+            return;
+        }
+        let solved = kept.iter().filter(|&&i| i < self.solved).count();
+        // Each destination precedes its source (the kept indices increase), so copies in
+        // increasing order never overwrite a source still to be read.
+        for (to, &from) in kept.iter().enumerate() {
+            if to != from {
+                self.w.copy_within(from * dim..(from + 1) * dim, to * dim);
+                self.z.copy_within(from * dim..(from + 1) * dim, to * dim);
+                self.c[to] = self.c[from];
+                self.keys[to] = self.keys[from];
+            }
+        }
+        for (i, &from_i) in kept[..solved].iter().enumerate() {
+            for (j, &from_j) in kept[..solved].iter().enumerate() {
+                self.wz[i * cap + j] = self.wz[from_i * cap + from_j];
+            }
+        }
+        self.columns = kept.len();
+        self.c.truncate(self.columns);
+        self.keys.truncate(self.columns);
+        self.solved = solved;
+        self.formed = false;
+    }
+
+    /// Sets the weight of the column of `key` to `c`; `false` where no column has that key
+    /// or `c` is not a finite nonzero number (the column then stays as it was).
+    pub fn set_weight(&mut self, key: usize, c: f64) -> bool {
+        if !(c != 0.0 && c.is_finite()) {
+            return false;
+        }
+        match self.keys[..self.columns].iter().position(|&k| k == key) {
+            Some(i) => {
+                if self.c[i] != c {
+                    self.c[i] = c;
+                    self.formed = false;
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// [`LowRankCorrection::push`] with a key for [`LowRankCorrection::retain_keys`] and
+    /// [`LowRankCorrection::set_weight`].
+    pub fn push_keyed(&mut self, key: usize, c: f64) -> Option<&mut [f64]> {
+        let column = self.push(c)?;
+        let _ = column;
+        *self.keys.last_mut().expect("pushed") = key;
+        let i = self.columns - 1;
+        Some(&mut self.w[i * self.dim..(i + 1) * self.dim])
     }
 
     /// Adds a column `w` with weight `c` (`c ≠ 0`, finite): a zeroed slice for the caller to
@@ -64,6 +142,7 @@ impl LowRankCorrection {
         column.fill(0.0);
         self.columns += 1;
         self.c.push(c);
+        self.keys.push(usize::MAX);
         self.formed = false;
         Some(column)
     }
@@ -105,21 +184,30 @@ impl LowRankCorrection {
 
     /// Forms `Z = M⁻¹ W` and `S⁻¹`; `false` where `S` is singular or not finite.
     fn form(&mut self, per_pass: usize, solve: &mut impl FnMut(&mut [f64], usize)) -> bool {
-        let (n, dim) = (self.columns, self.dim);
-        self.z[..n * dim].copy_from_slice(&self.w[..n * dim]);
-        let mut first = 0;
-        while first < n {
-            let count = (n - first).min(per_pass);
-            solve(&mut self.z[first * dim..(first + count) * dim], count);
-            first += count;
+        let (n, dim, cap, solved) = (self.columns, self.dim, self.capacity, self.solved);
+        if solved < n {
+            self.z[solved * dim..n * dim].copy_from_slice(&self.w[solved * dim..n * dim]);
+            let mut first = solved;
+            while first < n {
+                let count = (n - first).min(per_pass);
+                solve(&mut self.z[first * dim..(first + count) * dim], count);
+                first += count;
+            }
+            for i in 0..n {
+                for j in 0..n {
+                    if i >= solved || j >= solved {
+                        self.wz[i * cap + j] = self.w[i * dim..(i + 1) * dim]
+                            .iter()
+                            .zip(&self.z[j * dim..(j + 1) * dim])
+                            .map(|(a, b)| a * b)
+                            .sum();
+                    }
+                }
+            }
+            self.solved = n;
         }
         let s = DMatrix::from_fn(n, n, |i, j| {
-            let wz: f64 = self.w[i * dim..(i + 1) * dim]
-                .iter()
-                .zip(&self.z[j * dim..(j + 1) * dim])
-                .map(|(a, b)| a * b)
-                .sum();
-            wz + if i == j { 1.0 / self.c[i] } else { 0.0 }
+            self.wz[i * cap + j] + if i == j { 1.0 / self.c[i] } else { 0.0 }
         });
         let Some(inverse) = s.lu().try_inverse() else {
             return false;
@@ -196,5 +284,73 @@ mod tests {
         let plain = u.clone();
         correction.apply(&mut u, 1, solve);
         assert_eq!(u, plain);
+    }
+
+    /// Columns kept by key from one set to the next (their `Z` columns and `Wᵀ Z` entries
+    /// reused), a weight changed, one dropped and one added: the solve inverts the matrix of
+    /// the present columns and weights, only the new column is solved for.
+    #[test]
+    fn kept_columns_are_reused_and_the_solve_inverts_the_present_change() {
+        let n = 12;
+        let m = matrix(n);
+        let lu = m.clone().lu();
+        let solves = std::cell::Cell::new(0);
+        let solve = |v: &mut [f64], count: usize| {
+            for column in v.chunks_mut(n).take(count) {
+                solves.set(solves.get() + 1);
+                let x = lu
+                    .solve(&nalgebra::DVector::from_column_slice(column))
+                    .unwrap();
+                column.copy_from_slice(x.as_slice());
+            }
+        };
+        let column_of = |k: usize| {
+            let mut w = vec![0.0; n];
+            w[k] = 0.6;
+            w[k + 4] = -0.6;
+            w[k + 1] = 0.8;
+            w[k + 5] = -0.8;
+            w
+        };
+        let check = |correction: &mut LowRankCorrection, present: &[(usize, f64)]| {
+            let mut changed = m.clone();
+            for &(k, c) in present {
+                let w = nalgebra::DVector::from_vec(column_of(k));
+                changed += &w * w.transpose() * c;
+            }
+            let x = nalgebra::DVector::from_fn(n, |i, _| (i as f64 * 0.7).cos());
+            let r = &changed * &x;
+            let mut v = r.as_slice().to_vec();
+            solve(&mut v, 1);
+            correction.apply(&mut v, 2, solve);
+            for i in 0..n {
+                // Dense solves of a well-conditioned 12×12 system: rounding near 1e-13.
+                assert!((v[i] - x[i]).abs() < 1e-11, "{i}: {} vs {}", v[i], x[i]);
+            }
+        };
+        let mut correction = LowRankCorrection::new(n, 4);
+        for (k, c) in [(0, 250.0), (2, -1.5), (5, 40.0)] {
+            correction
+                .push_keyed(10 + k, c)
+                .expect("room")
+                .copy_from_slice(&column_of(k));
+        }
+        check(&mut correction, &[(0, 250.0), (2, -1.5), (5, 40.0)]);
+        // The first solve of the right-hand side, then the three columns.
+        assert_eq!(solves.get(), 4);
+        // Key 12 (k = 2) goes, key 10 gets a new weight, k = 6 comes.
+        correction.retain_keys(&[10, 15, 16]);
+        assert!(correction.set_weight(10, 90.0));
+        assert!(correction.set_weight(15, 40.0));
+        assert!(!correction.set_weight(16, 1.0), "no column of key 16 yet");
+        assert!(!correction.set_weight(10, f64::NAN), "not a weight");
+        correction
+            .push_keyed(16, -3.0)
+            .expect("room")
+            .copy_from_slice(&column_of(6));
+        solves.set(0);
+        check(&mut correction, &[(0, 90.0), (5, 40.0), (6, -3.0)]);
+        // The right-hand side's solve and the new column's alone.
+        assert_eq!(solves.get(), 2);
     }
 }
