@@ -426,6 +426,58 @@ impl LoadModel {
         }
     }
 
+    /// [`LoadModel::twine_jacobians`] of the twines `twines` alone (`(index, weight)`, the
+    /// weight not applied), in their order.
+    pub fn twine_jacobians_of(
+        &self,
+        net: &Net,
+        positions: &[Vector3<f64>],
+        flow: Vector3<f64>,
+        twines: &[(usize, f64)],
+        blocks: &mut Vec<Matrix3<f64>>,
+    ) {
+        blocks.clear();
+        if let Some(drag) = self.morison_factors() {
+            blocks.extend(twines.iter().map(|&(k, _)| {
+                let t = &net.twines[k];
+                drag.jacobian(positions[t.b] - positions[t.a], flow)
+            }));
+        }
+    }
+
+    /// [`LoadModel::add_linearised_product`] over the twines `twines` alone, each
+    /// `(index, weight)` with its block of [`LoadModel::twine_jacobians_of`] (same order)
+    /// scaled by its weight. Nothing for empty `blocks` (dead loads).
+    pub fn add_weighted_linearised_product(
+        net: &Net,
+        twines: &[(usize, f64)],
+        blocks: &[Matrix3<f64>],
+        v: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+    ) {
+        if blocks.is_empty() {
+            return;
+        }
+        assert_eq!(blocks.len(), twines.len(), "one block per twine");
+        let moving = |i: usize| {
+            if net.fixed[i] {
+                Vector3::zeros()
+            } else {
+                v[i]
+            }
+        };
+        for (&(k, weight), block) in twines.iter().zip(blocks) {
+            let t = &net.twines[k];
+            let half = block * (moving(t.b) - moving(t.a)) * (0.5 * weight);
+            if !net.fixed[t.a] {
+                out[t.a] += half;
+            }
+            if !net.fixed[t.b] {
+                out[t.b] += half;
+            }
+        }
+    }
+
     /// [`LoadModel::add_jacobian_product`] with the blocks of [`LoadModel::twine_jacobians`]
     /// at the same positions and flow: the same sums of the same products, bit for bit.
     /// Nothing for empty `blocks` (dead loads).

@@ -28,6 +28,9 @@ pub(crate) struct JacobianAssembly {
     /// entry is its transposed value, 2 on the diagonal, which both value arrays hold) or
     /// [`NOWHERE`]; and the sign the fold gives it.
     slots: Vec<[(u32, i8); 36]>,
+    /// The weight of each twine's block: 1, or on a folded energy the size of its orbit
+    /// under the mirrors (`TotalEnergy::evaluated_twines`, in whose order the slots are).
+    weights: Vec<f64>,
     /// The lower-triangle values `J(i, j)` and transposed ones `J(j, i)` (pattern order).
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
@@ -37,7 +40,8 @@ impl JacobianAssembly {
     /// Bytes the assembly of a net of `twines` twines on a pattern of `entries` stored
     /// entries takes (known before it is built).
     pub fn bytes_for(twines: usize, entries: usize) -> usize {
-        twines * std::mem::size_of::<[(u32, i8); 36]>() + 2 * entries * std::mem::size_of::<f64>()
+        twines * (std::mem::size_of::<[(u32, i8); 36]>() + std::mem::size_of::<f64>())
+            + 2 * entries * std::mem::size_of::<f64>()
     }
 
     /// The assembly of `net`'s twines on `energy`'s unknowns and pattern; `None` where the
@@ -58,10 +62,14 @@ impl JacobianAssembly {
                 Err(_) => unreachable!("a twine's entry ({i}, {j}) outside the pattern"),
             }
         };
-        let slots = net
-            .twines
-            .iter()
-            .map(|t| {
+        let count = energy
+            .evaluated_twines()
+            .map_or(net.twines.len(), <[_]>::len);
+        let twine = |i: usize| energy.evaluated_twines().map_or((i, 1.0), |t| t[i]);
+        let slots = (0..count)
+            .map(|i| {
+                let (k, _) = twine(i);
+                let t = &net.twines[k];
                 let ends = [energy.unknown_of(t.a), energy.unknown_of(t.b)];
                 let mut slots = [(NOWHERE, 0i8); 36];
                 for (bi, ui) in ends.iter().enumerate() {
@@ -88,6 +96,7 @@ impl JacobianAssembly {
         let entries = p.row_idx.len();
         Some(JacobianAssembly {
             slots,
+            weights: (0..count).map(|i| twine(i).1).collect(),
             lower: vec![0.0; entries],
             upper: vec![0.0; entries],
         })
@@ -98,16 +107,16 @@ impl JacobianAssembly {
         Self::bytes_for(self.slots.len(), self.lower.len())
     }
 
-    /// `J` from the elastic Hessian's lower-triangle values and the Morison blocks of every
-    /// twine (`LoadModel::twine_jacobians`; none under dead loads) into
+    /// `J` from the elastic Hessian's lower-triangle values and the Morison blocks of the
+    /// energy's evaluated twines (`LoadJacobian::blocks`; none under dead loads) into
     /// [`JacobianAssembly::lower`] and [`JacobianAssembly::upper`].
     pub fn assemble(&mut self, hessian: &[f64], blocks: &[Matrix3<f64>]) {
         self.lower.copy_from_slice(hessian);
         self.upper.copy_from_slice(hessian);
-        for (slots, block) in self.slots.iter().zip(blocks) {
+        for ((slots, block), &weight) in self.slots.iter().zip(blocks).zip(&self.weights) {
             for (q, chunk) in slots.chunks_exact(9).enumerate() {
                 // −∂f/∂x: +½B in the columns of a (q = 0, 2), −½B in those of b (q = 1, 3).
-                let half = if q % 2 == 0 { 0.5 } else { -0.5 };
+                let half = if q % 2 == 0 { 0.5 } else { -0.5 } * weight;
                 for (e, &(slot, sign)) in chunk.iter().enumerate() {
                     if slot == NOWHERE {
                         continue;
@@ -206,6 +215,26 @@ mod tests {
             // And the load part is there: the product differs from the Hessian's alone.
             let mut elastic = vec![0.0; dim];
             p.add_symmetric_product(system.hessian(), &v, &mut elastic);
+            // Folded, both run over one twine of each mirror orbit, weighted: against the
+            // loads' Jacobian of every twine, scattered and gathered through the fold.
+            let mut direction = vec![nalgebra::Vector3::zeros(); x.len()];
+            system.energy.scatter(&v, &mut direction);
+            let mut change = vec![nalgebra::Vector3::zeros(); x.len()];
+            system
+                .loads
+                .add_jacobian_product(system.geometry, &x, &inputs, &direction, &mut change)
+                .expect("Morison drag alone");
+            let mut every_twine = elastic.clone();
+            system.energy.gather(&change, -1.0, &mut every_twine);
+            let difference = free
+                .iter()
+                .zip(&every_twine)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            // The same terms, an orbit's twines added as one: rounding of the sums alone.
+            assert!(
+                difference <= 1e-12 * scale,
+                "flow {flow:?}: {difference:e} against every twine's, {scale:e}"
+            );
             let load_part = elastic
                 .iter()
                 .zip(&free)

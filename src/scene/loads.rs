@@ -41,12 +41,25 @@ impl LoadJacobian {
         z: &[f64],
     ) {
         energy.positions(z, &mut self.at);
-        loads
-            .model
-            .twine_jacobians(geometry.net(), &self.at, inputs.flow, &mut self.blocks);
+        match energy.evaluated_twines() {
+            Some(twines) => loads.model.twine_jacobians_of(
+                geometry.net(),
+                &self.at,
+                inputs.flow,
+                twines,
+                &mut self.blocks,
+            ),
+            None => {
+                loads
+                    .model
+                    .twine_jacobians(geometry.net(), &self.at, inputs.flow, &mut self.blocks)
+            }
+        }
     }
 
-    /// The Morison blocks of every twine at the linearisation point (empty for dead loads).
+    /// The Morison blocks at the linearisation point (empty for dead loads): of every twine,
+    /// or, on a folded energy, of its evaluated twines in their order
+    /// (`TotalEnergy::evaluated_twines`).
     pub fn blocks(&self) -> &[Matrix3<f64>] {
         &self.blocks
     }
@@ -71,7 +84,7 @@ impl LoadJacobian {
             geometry,
             &self.at,
             inputs,
-            &self.blocks,
+            (energy.evaluated_twines(), &self.blocks),
             &self.direction,
             &mut self.change,
         );
@@ -204,17 +217,24 @@ impl SceneLoads {
     }
 
     /// [`SceneLoads::add_jacobian_product`] with the flow loads' twine blocks computed at
-    /// `positions` beforehand (`LoadModel::twine_jacobians`): the same bits.
+    /// `positions` beforehand: of every twine (`LoadModel::twine_jacobians`, the same bits),
+    /// or of the weighted twines given (`LoadModel::twine_jacobians_of`: on a folded energy,
+    /// whose gather of the product adds the same for each twine of an orbit).
     pub fn add_linearised_product(
         &mut self,
         geometry: &NetGeometry,
         positions: &[Vector3<f64>],
         inputs: &Inputs,
-        blocks: &[Matrix3<f64>],
+        (twines, blocks): (Option<&[(usize, f64)]>, &[Matrix3<f64>]),
         v: &[Vector3<f64>],
         out: &mut [Vector3<f64>],
     ) -> Result<(), SceneError> {
-        LoadModel::add_linearised_product(geometry.net(), blocks, v, out);
+        match twines {
+            Some(twines) => {
+                LoadModel::add_weighted_linearised_product(geometry.net(), twines, blocks, v, out)
+            }
+            None => LoadModel::add_linearised_product(geometry.net(), blocks, v, out),
+        }
         self.add_catch_product(geometry, positions, inputs, v, false, out)
     }
 

@@ -41,6 +41,14 @@ impl TotalEnergy {
         self.fold.is_some()
     }
 
+    /// The twines an evaluation on the unknowns runs over, with their weights, where the
+    /// energy is folded (`Fold::twines`: a representative of each orbit under the mirrors,
+    /// weighted by the orbit's size; at a mirror-symmetric point the orbit's twines add the
+    /// same to every folded quantity); `None` unfolded (every twine, weight 1).
+    pub fn evaluated_twines(&self) -> Option<&[(usize, f64)]> {
+        self.fold.as_ref().map(|f| &f.twines[..])
+    }
+
     /// How many mirrors the unknowns keep: 0 (unfolded), 1 or 2.
     pub fn mirror_planes(&self) -> usize {
         self.fold.as_ref().map_or(0, |f| f.mirrors.len())
