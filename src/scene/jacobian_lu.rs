@@ -144,7 +144,7 @@ mod tests {
     //! blocks' product through the fold): the same matrix, on the whole net and on the half a
     //! mirror folds.
     use super::*;
-    use crate::model::LoadModel;
+    use crate::model::{LoadModel, Parity};
     use crate::net::{CodendSpec, Opening};
     use crate::scene::corrector::Equilibrium;
     use crate::scene::{NetSource, Scene, SceneConfig};
@@ -235,6 +235,36 @@ mod tests {
                 difference <= 1e-12 * scale,
                 "flow {flow:?}: {difference:e} against every twine's, {scale:e}"
             );
+            if folded {
+                // The displacements the mirror reverses (the tangents' odd part): the same.
+                system.energy.set_parity(Parity::Odd);
+                system.linearise(&vec![0.0; dim], 0.0);
+                let mut free = vec![0.0; dim];
+                system.jacobian_product(&v, &mut free);
+                let mut every_twine = vec![0.0; dim];
+                let p = system.energy.pattern();
+                p.add_symmetric_product(system.hessian(), &v, &mut every_twine);
+                system.energy.scatter(&v, &mut direction);
+                change
+                    .iter_mut()
+                    .for_each(|c| *c = nalgebra::Vector3::zeros());
+                system
+                    .loads
+                    .add_jacobian_product(system.geometry, &x, &inputs, &direction, &mut change)
+                    .expect("Morison drag alone");
+                system.energy.gather(&change, -1.0, &mut every_twine);
+                let scale = free.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+                let difference = free
+                    .iter()
+                    .zip(&every_twine)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                // As above: rounding of the sums alone.
+                assert!(
+                    difference <= 1e-12 * scale,
+                    "odd part: {difference:e} against every twine's, {scale:e}"
+                );
+                system.energy.set_parity(Parity::Even);
+            }
             let load_part = elastic
                 .iter()
                 .zip(&free)
