@@ -148,7 +148,9 @@ impl Scene {
             None
         };
         let corrected = match order {
-            Some(order) if order > 0 || follows => self.correct(&target, total, progress),
+            Some(order) if order > 0 || follows => {
+                self.correct(&target, !fallback, total, progress)
+            }
             _ => Ok(false),
         };
         // No corrector (no equilibrium to correct from, the minimisation method, or no room
@@ -270,10 +272,13 @@ impl Scene {
 
     /// The corrector from `self.candidate` at `target`: `Ok(true)` with the equilibrium in
     /// `self.candidate`, `Ok(false)` when it did not converge within its iterations (the
-    /// candidate is then the last iterate).
+    /// candidate is then the last iterate). With `whole_budget` (nothing else follows it in
+    /// the sub-step) it may spend the sub-step's whole iteration budget, else at most the
+    /// corrector's own cap (`CorrectorParams::max_iterations`).
     pub(super) fn correct(
         &mut self,
         target: &Inputs,
+        whole_budget: bool,
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
@@ -284,7 +289,7 @@ impl Scene {
         // takes at least one more Newton step, which leaves the rounding far below).
         let mut tolerance = self.tolerance;
         for _ in 0..=RESTARTS_ON_ROUNDING {
-            if !self.correct_once(target, tolerance, total, progress)? {
+            if !self.correct_once(target, tolerance, whole_budget, total, progress)? {
                 return Ok(false);
             }
             if total.residual <= self.tolerance {
@@ -303,6 +308,7 @@ impl Scene {
         &mut self,
         target: &Inputs,
         tolerance: f64,
+        whole_budget: bool,
         total: &mut SolveReport,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<bool, SceneError> {
@@ -324,7 +330,19 @@ impl Scene {
             self.energy.set_loads(&self.node_loads);
         }
         let defaults = CorrectorParams::default();
-        let max_iterations = defaults.max_iterations.min(self.iteration_budget);
+        // With `whole_budget` (no minimisation path after it in this sub-step) the corrector
+        // may spend the sub-step's whole iteration budget (`solver.max_iterations`, 200 by
+        // default) before the step is split: a corrector still lowering its merit is cheaper
+        // to let finish than to restart on sub-steps. Measured on the paper net under Morison
+        // drag (towing bench, single changes): a 12° yaw 406 iterations in 5 sub-steps, 15.6 s,
+        // with the corrector's own cap of 100, against 125 in one step, 4.8 s, with the budget;
+        // the 8° and 10° yaws (84, 99 iterations) and every towing path the same. Otherwise
+        // the cap leaves the rest of the budget to the minimisation path.
+        let max_iterations = if whole_budget {
+            self.iteration_budget
+        } else {
+            defaults.max_iterations.min(self.iteration_budget)
+        };
         let params = CorrectorParams {
             tolerance,
             max_iterations,

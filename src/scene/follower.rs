@@ -298,7 +298,7 @@ impl Scene {
             return Ok(false);
         }
         let minimiser = self.candidate.clone();
-        if self.correct(target, total, progress)? {
+        if self.correct(target, false, total, progress)? {
             return Ok(true);
         }
         self.candidate = minimiser;

@@ -73,7 +73,8 @@ pub struct CorrectorParams {
     /// shorter step is no easier (measured on the 50×26 net under Morison drag: a 10° yaw in
     /// one step converges in 81 iterations, 1.3 s; cut into sub-steps after 8 iterations or 3
     /// damped steps it failed after 20 sub-steps and 7 s, and a 5° yaw took 3.6 s against
-    /// 0.8 s). The line search's own failure still ends the run early.
+    /// 0.8 s). The line search's own failure still ends the run early. The scene's warm steps
+    /// pass their whole iteration budget (`solver.max_iterations`) instead of this default.
     pub max_iterations: usize,
     /// Largest forcing term η (relative accuracy of a linear solve).
     pub max_forcing: f64,
