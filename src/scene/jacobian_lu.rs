@@ -150,6 +150,37 @@ mod tests {
     use crate::scene::{NetSource, Scene, SceneConfig};
     use crate::solver::FactoredSystem;
 
+    /// The largest entry of `a − b`.
+    fn largest_gap(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+    }
+
+    /// `J v` at the last linearisation from every twine of the net: the elastic Hessian's
+    /// product and the loads' Jacobian at `x`, scattered and gathered through the fold.
+    fn every_twine_product(
+        system: &mut Equilibrium,
+        x: &[nalgebra::Vector3<f64>],
+        inputs: &crate::scene::Inputs,
+        v: &[f64],
+    ) -> Vec<f64> {
+        let mut product = vec![0.0; v.len()];
+        system
+            .energy
+            .pattern()
+            .add_symmetric_product(system.hessian(), v, &mut product);
+        let mut direction = vec![nalgebra::Vector3::zeros(); x.len()];
+        system.energy.scatter(v, &mut direction);
+        let mut change = vec![nalgebra::Vector3::zeros(); x.len()];
+        system
+            .loads
+            .add_jacobian_product(system.geometry, x, inputs, &direction, &mut change)
+            .expect("Morison drag alone");
+        system.energy.gather(&change, -1.0, &mut product);
+        product
+    }
+
     fn solved(flow: [f64; 3]) -> Scene {
         let config = SceneConfig {
             net: NetSource::Codend(CodendSpec {
@@ -203,10 +234,7 @@ mod tests {
                 }
             }
             let scale = free.iter().fold(0.0f64, |m, f| m.max(f.abs()));
-            let difference = free
-                .iter()
-                .zip(&assembled)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let difference = largest_gap(&free, &assembled);
             // The same products summed in another order: rounding of the sums alone.
             assert!(
                 difference <= 1e-12 * scale,
@@ -217,19 +245,7 @@ mod tests {
             p.add_symmetric_product(system.hessian(), &v, &mut elastic);
             // Folded, both run over one twine of each mirror orbit, weighted: against the
             // loads' Jacobian of every twine, scattered and gathered through the fold.
-            let mut direction = vec![nalgebra::Vector3::zeros(); x.len()];
-            system.energy.scatter(&v, &mut direction);
-            let mut change = vec![nalgebra::Vector3::zeros(); x.len()];
-            system
-                .loads
-                .add_jacobian_product(system.geometry, &x, &inputs, &direction, &mut change)
-                .expect("Morison drag alone");
-            let mut every_twine = elastic.clone();
-            system.energy.gather(&change, -1.0, &mut every_twine);
-            let difference = free
-                .iter()
-                .zip(&every_twine)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let difference = largest_gap(&free, &every_twine_product(&mut system, &x, &inputs, &v));
             // The same terms, an orbit's twines added as one: rounding of the sums alone.
             assert!(
                 difference <= 1e-12 * scale,
@@ -241,23 +257,9 @@ mod tests {
                 system.linearise(&vec![0.0; dim], 0.0);
                 let mut free = vec![0.0; dim];
                 system.jacobian_product(&v, &mut free);
-                let mut every_twine = vec![0.0; dim];
-                let p = system.energy.pattern();
-                p.add_symmetric_product(system.hessian(), &v, &mut every_twine);
-                system.energy.scatter(&v, &mut direction);
-                change
-                    .iter_mut()
-                    .for_each(|c| *c = nalgebra::Vector3::zeros());
-                system
-                    .loads
-                    .add_jacobian_product(system.geometry, &x, &inputs, &direction, &mut change)
-                    .expect("Morison drag alone");
-                system.energy.gather(&change, -1.0, &mut every_twine);
                 let scale = free.iter().fold(0.0f64, |m, f| m.max(f.abs()));
-                let difference = free
-                    .iter()
-                    .zip(&every_twine)
-                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                let difference =
+                    largest_gap(&free, &every_twine_product(&mut system, &x, &inputs, &v));
                 // As above: rounding of the sums alone.
                 assert!(
                     difference <= 1e-12 * scale,
@@ -265,10 +267,7 @@ mod tests {
                 );
                 system.energy.set_parity(Parity::Even);
             }
-            let load_part = elastic
-                .iter()
-                .zip(&free)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let load_part = largest_gap(&elastic, &free);
             assert!(load_part > 1e-6 * scale, "flow {flow:?}: no load coupling");
         }
     }

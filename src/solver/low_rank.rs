@@ -41,6 +41,8 @@ pub struct LowRankCorrection {
     formed: bool,
     /// Scratch: `Wᵀ y`.
     projections: Vec<f64>,
+    /// Scratch: the columns [`LowRankCorrection::retain_keys`] keeps.
+    kept: Vec<usize>,
 }
 
 impl LowRankCorrection {
@@ -59,6 +61,7 @@ impl LowRankCorrection {
             s_inverse: Vec::with_capacity(capacity * capacity),
             formed: false,
             projections: Vec::with_capacity(capacity),
+            kept: Vec::with_capacity(capacity),
         }
     }
 
@@ -75,10 +78,11 @@ impl LowRankCorrection {
     /// columns and their entries of `Wᵀ Z`).
     pub fn retain_keys(&mut self, keep: &[usize]) {
         let (dim, cap) = (self.dim, self.capacity);
-        let kept: Vec<usize> = (0..self.columns)
-            .filter(|&i| keep.contains(&self.keys[i]))
-            .collect();
+        let mut kept = std::mem::take(&mut self.kept);
+        kept.clear();
+        kept.extend((0..self.columns).filter(|&i| keep.contains(&self.keys[i])));
         if kept.len() == self.columns {
+            self.kept = kept;
             return;
         }
         let solved = kept.iter().filter(|&&i| i < self.solved).count();
@@ -102,6 +106,7 @@ impl LowRankCorrection {
         self.keys.truncate(self.columns);
         self.solved = solved;
         self.formed = false;
+        self.kept = kept;
     }
 
     /// Sets the weight of the column of `key` to `c`; `false` where no column has that key
@@ -125,8 +130,7 @@ impl LowRankCorrection {
     /// [`LowRankCorrection::push`] with a key for [`LowRankCorrection::retain_keys`] and
     /// [`LowRankCorrection::set_weight`].
     pub fn push_keyed(&mut self, key: usize, c: f64) -> Option<&mut [f64]> {
-        let column = self.push(c)?;
-        let _ = column;
+        self.push(c)?;
         *self.keys.last_mut().expect("pushed") = key;
         let i = self.columns - 1;
         Some(&mut self.w[i * self.dim..(i + 1) * self.dim])
