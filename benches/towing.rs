@@ -7,8 +7,9 @@
 //! `CODEND_TOWING_BUDGET=S` caps each scenario's wall time (default 120 s; the steps done are
 //! reported); `CODEND_TOWING_FILTER=TEXT` runs the scenarios whose name contains it (and the
 //! single changes whose scenario or label does); `CODEND_TOWING_SINGLES=off` skips the single
-//! changes (for instruction counts of the paths alone). Writes target/bench/towing.md for
-//! BENCHMARKS.md.
+//! changes (for instruction counts of the paths alone); `CODEND_TOWING_STEPS=N` stops each
+//! path after N steps (instruction counts of the same steps where the time budget would cut
+//! them: the paper net under callgrind). Writes target/bench/towing.md for BENCHMARKS.md.
 
 mod common;
 
@@ -19,6 +20,7 @@ use std::fmt::Write;
 fn main() {
     let quick = common::quick();
     let budget = common::env_usize("CODEND_TOWING_BUDGET", 120) as f64;
+    let max_steps = common::env_usize("CODEND_TOWING_STEPS", usize::MAX);
     let filter = std::env::var("CODEND_TOWING_FILTER").unwrap_or_default();
     let singles = std::env::var("CODEND_TOWING_SINGLES").as_deref() != Ok("off");
     let methods: Vec<StepMethod> = match std::env::var("CODEND_TOWING_METHOD").as_deref() {
@@ -54,7 +56,7 @@ fn main() {
                 continue;
             }
             eprintln!("== {}", scenario.name());
-            let run = scenario.run(budget);
+            let run = scenario.run(budget, max_steps);
             eprintln!("{}", run.table_row());
             let _ = writeln!(md, "{}", run.table_row());
         }

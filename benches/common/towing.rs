@@ -295,8 +295,9 @@ impl Scenario {
         }
     }
 
-    /// Steps the scene through the path; stops after `budget` seconds of stepping.
-    pub fn run(&self, budget: f64) -> Run {
+    /// Steps the scene through the path; stops after `budget` seconds of stepping or
+    /// `max_steps` steps.
+    pub fn run(&self, budget: f64, max_steps: usize) -> Run {
         let mut scene = Scene::new(&self.config(), None).expect("cold start of the path");
         let planned = (self.duration / self.dt).round() as usize;
         let mut run = Run {
@@ -310,7 +311,7 @@ impl Scenario {
             first_failure: None,
         };
         let started = Instant::now();
-        for k in 1..=planned {
+        for k in 1..=planned.min(max_steps) {
             let inputs = self.path.inputs(k as f64 * self.dt, 0.8, 0.4);
             let t = Instant::now();
             let result = scene.update_at(inputs, k as f64 * self.dt, &mut |_| {});

@@ -24,6 +24,7 @@ use std::cell::Cell;
 mod bending_terms;
 mod fold;
 mod hessian;
+mod kinks;
 mod linearised;
 mod reduction;
 

@@ -20,6 +20,7 @@ use super::config::{Method, NetSource, SceneConfig, SolverSettings};
 use super::geometry::NetGeometry;
 pub use super::memory_error::MemoryError;
 use super::twine_flips::MAX_FLIPS;
+use super::twine_kinks::MAX_KINKS;
 use super::{Scene, SceneError};
 use crate::net::{Codend, CodendSpec, MeshType, Net};
 use crate::solver::CholeskyError;
@@ -268,14 +269,16 @@ impl MemoryEstimate {
         };
         // Hessian and factorised copy and the factor's pattern copy; CG's 6 vectors, flexible
         // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7, the flipped twines'
-        // correction's two per flip; per node the residual's positions, loads, linearisation
-        // point, direction and load change, and the predictor's four equilibria and
-        // extrapolation; per twine the load Jacobian's 3×3 block and the correction's two
-        // axial stiffnesses and states (3 words); the factor's analysis. (The sensitivities'
-        // block workspace is checked when it is built, `Scene::tangents_of_half`.)
+        // correction's two per flip, the kink model's one per twine and its trial; per node
+        // the residual's positions, loads, linearisation point, direction and load change,
+        // and the predictor's four equilibria and extrapolation; per twine the load
+        // Jacobian's 3×3 block and the correction's two axial stiffnesses and states (3
+        // words); the factor's analysis. (The sensitivities' block workspace is checked when
+        // it is built, `Scene::tangents_of_half`.)
+        let per_unknown = 6 + 43 + 7 + 2 * MAX_FLIPS as u64 + MAX_KINKS as u64 + 1;
         let warm_rest = bytes(&[
             (entries, 3 * WORD),
-            (unknowns, (6 + 43 + 7 + 2 * MAX_FLIPS as u64) * WORD),
+            (unknowns, per_unknown * WORD),
             (n, 10 * VECTOR),
             (t, (9 + 3) * WORD),
         ])
@@ -572,13 +575,10 @@ impl Scene {
 /// The wall-clock deadline of a solve that started at `start` (`None`: no time budget, or one
 /// too long to represent).
 pub fn deadline(settings: &SolverSettings, start: Instant) -> Option<Instant> {
-    if settings.max_seconds > 0.0 {
-        Duration::try_from_secs_f64(settings.max_seconds)
-            .ok()
-            .and_then(|d| start.checked_add(d))
-    } else {
-        None
-    }
+    let budget = Duration::try_from_secs_f64(settings.max_seconds).ok();
+    budget
+        .filter(|_| settings.max_seconds > 0.0)
+        .and_then(|d| start.checked_add(d))
 }
 
 /// Checks the budgets themselves: a memory limit of at least 1 MB, a time budget finite and

@@ -17,6 +17,7 @@ use super::geometry::NetGeometry;
 use super::jacobian_lu::JacobianAssembly;
 use super::loads::{LoadJacobian, SceneLoads};
 use super::twine_flips::TwineFlips;
+use super::twine_kinks::TwineKinks;
 use super::{Inputs, Scene, SceneError};
 use crate::model::TotalEnergy;
 use crate::solver::{
@@ -61,6 +62,9 @@ pub(crate) struct LinearPart {
     lu_allowed: bool,
     /// The kept factorisation's correction for the twines flipped since it was formed.
     flips: TwineFlips,
+    /// The Newton model's twines that the step stretches past their rest length, on their
+    /// taut side.
+    kinks: TwineKinks,
 }
 
 impl WarmStep {
@@ -92,6 +96,7 @@ impl WarmStep {
                 jacobian: None,
                 lu_allowed: false,
                 flips: TwineFlips::new(p.dim),
+                kinks: TwineKinks::new(p.dim),
             },
             block: None,
         })
@@ -241,6 +246,7 @@ impl FactoredSystem for Equilibrium<'_> {
         self.energy.set_slack_scale(regularisation);
         let l = &mut *self.linear;
         l.flips.linearise(self.energy, z, &mut l.hessian);
+        l.kinks.clear();
         self.energy.set_slack_scale(scale);
         if self.follows {
             self.load_jacobian
@@ -253,6 +259,7 @@ impl FactoredSystem for Equilibrium<'_> {
         self.energy
             .pattern()
             .add_symmetric_product(&self.linear.hessian, v, out);
+        self.linear.kinks.add_product(v, out);
         if !self.follows {
             return;
         }
@@ -266,6 +273,19 @@ impl FactoredSystem for Equilibrium<'_> {
         ) {
             self.error = Some(e);
         }
+    }
+
+    /// The twines the step stretches past their rest length put on their taut side
+    /// (`twine_kinks.rs`), and the preconditioner's correction with them.
+    fn refine_model(&mut self, z: &[f64], step: &[f64], rhs: &mut [f64]) -> bool {
+        let l = &mut *self.linear;
+        let refined = l
+            .kinks
+            .refine(self.energy, z, step, l.flips.linearised_states(), rhs);
+        if refined {
+            l.flips.correct(self.energy, z, l.kinks.overrides());
+        }
+        refined
     }
 
     fn factorised(&self) -> bool {

@@ -32,6 +32,7 @@ mod symmetry;
 mod tangent;
 mod turns;
 mod twine_flips;
+mod twine_kinks;
 mod types;
 
 pub use budget::{limit_bytes, MemoryError, MemoryEstimate, NetSize, DEFAULT_MEMORY_LIMIT_MB};

@@ -33,8 +33,10 @@ pub(crate) struct TwineFlips {
     axial: Vec<f64>,
     state: Vec<u8>,
     correction: LowRankCorrection,
-    /// Scratch: the twines flipped at the last linearisation (at most `MAX_FLIPS`).
-    flipped: Vec<usize>,
+    /// Scratch: the twines flipped at the last linearisation (at most `MAX_FLIPS`) with their
+    /// stiffness changes, and their indices.
+    flipped: Vec<(usize, f64)>,
+    kept: Vec<usize>,
 }
 
 impl TwineFlips {
@@ -46,6 +48,7 @@ impl TwineFlips {
             state: Vec::new(),
             correction: LowRankCorrection::new(dim, MAX_FLIPS),
             flipped: Vec::with_capacity(MAX_FLIPS + 1),
+            kept: Vec::with_capacity(MAX_FLIPS + 1),
         }
     }
 
@@ -59,23 +62,42 @@ impl TwineFlips {
     /// at 10 Hz under the paper loads −6.5 %, the 50×26 net's under Morison drag −2.3 %.
     pub fn linearise(&mut self, energy: &TotalEnergy, z: &[f64], values: &mut [f64]) {
         energy.hessian_values_and_twine_states(z, values, &mut self.axial, &mut self.state);
+        self.correct(energy, z, &[]);
+    }
+
+    /// The correction of the kept factor for the twines whose state at the last
+    /// linearisation, or in `overrides` (twine, state, weighted axial stiffness; in increasing
+    /// twine order) where given, differs from the factor's.
+    pub fn correct(&mut self, energy: &TotalEnergy, z: &[f64], overrides: &[(usize, u8, f64)]) {
         self.flipped.clear();
         if self.factor_state.len() != self.state.len() {
             self.correction.clear();
             return;
         }
-        let flipped = |k: &usize| {
-            let (now, then) = (self.state[*k], self.factor_state[*k]);
-            now != 2 && then != 2 && now != then
-        };
-        self.flipped
-            .extend((0..self.state.len()).filter(flipped).take(MAX_FLIPS + 1));
+        let mut o = 0;
+        for k in 0..self.state.len() {
+            let (mut now, mut axial) = (self.state[k], self.axial[k]);
+            while o < overrides.len() && overrides[o].0 < k {
+                o += 1;
+            }
+            if o < overrides.len() && overrides[o].0 == k {
+                (now, axial) = (overrides[o].1, overrides[o].2);
+            }
+            let then = self.factor_state[k];
+            if now != 2 && then != 2 && now != then {
+                self.flipped.push((k, axial - self.factor_axial[k]));
+                if self.flipped.len() > MAX_FLIPS {
+                    break;
+                }
+            }
+        }
         if self.flipped.len() > MAX_FLIPS {
             self.flipped.clear();
         }
-        self.correction.retain_keys(&self.flipped);
-        for &k in &self.flipped {
-            let c = self.axial[k] - self.factor_axial[k];
+        self.kept.clear();
+        self.kept.extend(self.flipped.iter().map(|f| f.0));
+        self.correction.retain_keys(&self.kept);
+        for &(k, c) in &self.flipped {
             if self.correction.set_weight(k, c) {
                 continue;
             }
@@ -89,6 +111,12 @@ impl TwineFlips {
                 energy.gather_node(b, &u, column);
             }
         }
+    }
+
+    /// Each twine's state (1 taut, 0 slack, 2 not evaluated) and weighted axial stiffness at
+    /// the last linearisation.
+    pub fn linearised_states(&self) -> (&[u8], &[f64]) {
+        (&self.state, &self.axial)
     }
 
     /// At a new factorisation at the point of the last linearisation: its twines' states

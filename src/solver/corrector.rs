@@ -5,12 +5,15 @@
 //!
 //! Each iteration solves `J δ = −R` by preconditioned CG (symmetric `J`: dead loads, the
 //! elastic Hessian) or GMRES (loads that follow the net) to a relative accuracy η (the forcing
-//! term, Eisenstat–Walker's choice 2, with an absolute floor at a tenth of the tolerance), then
+//! term, Eisenstat–Walker's choice 1 — the relative error of the last step's linear model —,
+//! with an absolute floor at a tenth of the tolerance), then
 //! accepts the step by a sufficient decrease of `‖R‖₂` or of the merit `φ(α) = ∫₀^α R·δ`
 //! (the potential where there is one — the energy under dead loads —, else the work of `R`
 //! along the step by Simpson's rule), backtracking by quadratic interpolation of `φ` otherwise:
 //! the residual alone forces tiny steps where the soft modes swing (a yawed net), the merit
-//! does not. With a good
+//! does not. A full step the residual refuses is first solved again on the system's model of
+//! the pieces it lands in, where the system has one ([`FactoredSystem::refine_model`]: twines
+//! stretched past their rest length). With a good
 //! predictor the step is small and one to three iterations with the old factor reach the
 //! tolerance; a step it cannot take within its iteration cap, or whose line search fails, is
 //! the caller's to split.
@@ -42,6 +45,13 @@ pub trait FactoredSystem {
     fn linearise(&mut self, x: &[f64], regularisation: f64);
     /// `out = J v` at the point of the last [`FactoredSystem::linearise`].
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]);
+    /// After a Newton direction `step` at `x` is solved for `rhs` (= −R(x)): a system whose
+    /// residual is only piecewise smooth may put its linear model on the pieces `x + step`
+    /// lands in, adding to `rhs` and to its Jacobian products; true when it did (the corrector
+    /// then solves again), false when the model already is on them. Default: smooth, false.
+    fn refine_model(&mut self, _x: &[f64], _step: &[f64], _rhs: &mut [f64]) -> bool {
+        false
+    }
     /// Whether a factorisation is kept (from this call or an earlier one).
     fn factorised(&self) -> bool;
     /// Factorises the preconditioner at the point of the last [`FactoredSystem::linearise`].
@@ -54,6 +64,17 @@ pub trait FactoredSystem {
 /// solve found it aged (`CorrectorParams::renew_first_products`); the call after them tries
 /// the kept factorisation again.
 const RENEW_FIRST_CALLS: usize = 3;
+
+/// `(1 + √5)/2`, the exponent of Eisenstat–Walker's safeguard for choice 1.
+const GOLDEN: f64 = 1.618_033_988_749_895;
+
+/// Times a Newton iteration whose full step is refused may put the system's linear model on
+/// the pieces the step lands in and solve again ([`FactoredSystem::refine_model`]) before it
+/// backtracks. Measured on the towing bench (BENCHMARKS.md, *The twines' kinks in the Newton
+/// model*): 2 and 4 the same work on the paper net's Morison towing (59.7 / 58.4 Krylov
+/// products, 2.23 / 2.21 factorisations a step); refining every Newton step, not only those
+/// refused, cost more products than it saved (65 against 42 a step there).
+const MODEL_REFINEMENTS: usize = 2;
 
 /// Default [`CorrectorParams::chord_contraction`]. A chord step costs a preconditioner solve
 /// and a residual, a Newton iteration a linearisation (the Hessian's assembly: about a solve
@@ -162,6 +183,8 @@ pub struct Corrector {
     /// Whether the last chord step with the kept factorisation contracted (a call tries one
     /// first only then, or after a new factorisation).
     chord_contracts: bool,
+    /// `‖b − J δ‖₂` of the last linear solve.
+    linear_residual: f64,
 }
 
 /// The system seen as a Krylov method's linear operator.
@@ -192,6 +215,7 @@ impl Corrector {
             stale: false,
             renew_first: 0,
             chord_contracts: true,
+            linear_residual: f64::NAN,
         }
     }
 
@@ -227,6 +251,10 @@ impl Corrector {
         let mut forcing = params.max_forcing;
         let mut regularisation = params.initial_regularisation;
         let mut iterations = 0;
+        // ‖R‖₂ the linear model of the last Newton step predicted at the accepted point (NaN
+        // after a chord step, which has none): Eisenstat–Walker's choice 1 measures the
+        // model's error by it.
+        let mut predicted_norm = f64::NAN;
         let chord_allowed = params.chord_contraction > 0.0;
         let mut chord = chord_allowed && self.chord_contracts;
         // Whether `self.step` holds `M⁻¹(−R)` at the current point with the kept factor (a
@@ -276,6 +304,7 @@ impl Corrector {
                 preconditioned_rhs = !chord;
                 if chord {
                     potential = trial_potential;
+                    predicted_norm = f64::NAN;
                     previous_norm = r_norm;
                     r_norm = trial_norm;
                     measure = self.take_trial(system, x);
@@ -303,8 +332,20 @@ impl Corrector {
                 self.chord_contracts = true;
                 preconditioned_rhs = false;
             }
-            // Eisenstat–Walker choice 2 (γ = 0.9, exponent 2), safeguarded.
-            if previous_norm.is_finite() {
+            // Eisenstat–Walker choice 1: the forcing term is the relative error of the last
+            // step's linear model, |‖R_k‖ − ‖R_{k−1} + J δ‖| / ‖R_{k−1}‖ (safeguarded by the last
+            // one to the power (1 + √5)/2): where the twines' kinks or the loads' turn make
+            // the model poor a tighter linear solve buys nothing. Against choice 2 (γ = 0.9,
+            // exponent 2, which assumes the quadratic convergence the kinks break), measured
+            // in instructions (BENCHMARKS.md, *The twines' kinks in the Newton model*): the
+            // 50×26 net's Morison towing −5.1 %, its turn ±30° −5.2 %. Choice 2 stays where
+            // there is no model to measure (after a chord step).
+            if previous_norm.is_finite() && predicted_norm.is_finite() {
+                let eta = (r_norm - predicted_norm).abs() / previous_norm;
+                let safeguard = forcing.powf(GOLDEN);
+                forcing = eta.max(if safeguard > 0.1 { safeguard } else { 0.0 });
+                forcing = forcing.min(params.max_forcing);
+            } else if previous_norm.is_finite() {
                 let ratio = r_norm / previous_norm;
                 let safeguard = 0.9 * forcing * forcing;
                 forcing = (0.9 * ratio * ratio).max(if safeguard > 0.1 { safeguard } else { 0.0 });
@@ -341,6 +382,8 @@ impl Corrector {
                 work.products += p;
                 p
             };
+            // Refinements of the linear model left to this iteration (`refine_step`).
+            let mut refinements = MODEL_REFINEMENTS;
             if !fresh && products > params.stale_products {
                 self.stale = true;
                 if iterations == 1 && products > params.renew_first_products {
@@ -349,7 +392,7 @@ impl Corrector {
             }
             // Sufficient decrease of ‖R‖₂ or of the merit φ; φ'(0) = R·δ < 0 for an inexact
             // Newton direction where J's symmetric part is positive definite.
-            let slope: f64 = self.r.iter().zip(&self.step).map(|(r, s)| r * s).sum();
+            let mut slope: f64 = self.r.iter().zip(&self.step).map(|(r, s)| r * s).sum();
             let mut alpha = 1.0;
             let mut halvings = 0;
             loop {
@@ -359,7 +402,19 @@ impl Corrector {
                 let trial_potential = system.residual(&self.trial, &mut self.trial_r);
                 evaluations.gradients += 1;
                 let trial_norm = norm(&self.trial_r);
-                if trial_norm.is_finite() && trial_norm <= (1.0 - 1e-4 * alpha) * r_norm {
+                let decreases =
+                    trial_norm.is_finite() && trial_norm <= (1.0 - 1e-4 * alpha) * r_norm;
+                // A full step refused: the model on the pieces the trial lands in, and the
+                // step solved again before any backtracking.
+                if alpha == 1.0 && !decreases && refinements > 0 {
+                    refinements -= 1;
+                    if let Some(p) = self.refine_step(system, x, forcing, floor, params) {
+                        work.products += p;
+                        slope = self.r.iter().zip(&self.step).map(|(r, s)| r * s).sum();
+                        continue;
+                    }
+                }
+                if decreases {
                     potential = trial_potential;
                     previous_norm = r_norm;
                     r_norm = trial_norm;
@@ -412,6 +467,8 @@ impl Corrector {
                 };
                 alpha = next.clamp(0.1 * alpha, 0.5 * alpha);
             }
+            // ‖R + αJδ‖ ≤ (1 − α)‖R‖ + α‖R + Jδ‖.
+            predicted_norm = (1.0 - alpha) * previous_norm + alpha * self.linear_residual;
             regularisation = if alpha == 1.0 {
                 regularisation * 0.01
             } else {
@@ -431,86 +488,6 @@ impl Corrector {
         std::mem::swap(&mut self.r, &mut self.trial_r);
         system.measure(&self.r)
     }
-
-    /// Solves `J(x) δ = b` to relative accuracy `rtol` (2-norm) with the kept factorisation as
-    /// preconditioner, renewing it first if it is marked stale or missing, and once more if
-    /// the Krylov method does not converge with the old one: the linear algebra of a tangent
-    /// `dx/dp = −J⁻¹ ∂R/∂p`. Returns (converged, products, factorisations).
-    pub fn solve_linear<S: FactoredSystem>(
-        &mut self,
-        system: &mut S,
-        x: &[f64],
-        b: &[f64],
-        delta: &mut [f64],
-        rtol: f64,
-        max_products: usize,
-    ) -> Result<(bool, usize, usize), String> {
-        system.linearise(x, 0.0);
-        let mut factorisations = 0;
-        let mut fresh = false;
-        if self.stale || !system.factorised() {
-            system.refactorise()?;
-            self.stale = false;
-            factorisations += 1;
-            fresh = true;
-        }
-        self.rhs.copy_from_slice(b);
-        let params = CorrectorParams {
-            max_products,
-            ..Default::default()
-        };
-        let (mut converged, mut products) = self.linear_solve(system, rtol, 0.0, &params, false);
-        if !converged && !fresh {
-            system.refactorise()?;
-            factorisations += 1;
-            let (c, p) = self.linear_solve(system, rtol, 0.0, &params, false);
-            converged = c;
-            products += p;
-        }
-        delta.copy_from_slice(&self.step);
-        Ok((converged, products, factorisations))
-    }
-
-    /// `J δ = −R` (rhs in `self.rhs`, δ into `self.step`) to `forcing` relative or `floor`
-    /// absolute accuracy: (converged, products). `preconditioned`: `self.step` holds `M⁻¹`
-    /// of the rhs already (CG then skips that application).
-    fn linear_solve<S: FactoredSystem>(
-        &mut self,
-        system: &mut S,
-        forcing: f64,
-        floor: f64,
-        params: &CorrectorParams,
-        preconditioned: bool,
-    ) -> (bool, usize) {
-        if system.symmetric() {
-            let report = self.cg.solve_with_first(
-                &mut Linearised(system),
-                &self.rhs,
-                &mut self.step,
-                forcing,
-                floor,
-                params.max_products,
-                preconditioned,
-            );
-            (report.converged, report.products)
-        } else {
-            // GMRES stops at ‖r‖₂ ≤ rtol ‖b‖₂: the same test as CG's max(η ‖b‖₂, floor).
-            let b_norm = norm(&self.rhs);
-            let rtol = if b_norm > 0.0 {
-                forcing.max(floor / b_norm)
-            } else {
-                forcing
-            };
-            let report = self.gmres.solve(
-                &mut Linearised(system),
-                &self.rhs,
-                &mut self.step,
-                rtol,
-                params.max_products,
-            );
-            (report.converged, report.products)
-        }
-    }
 }
 
 /// The progress report of an accepted step of length `step` at iteration `iteration`.
@@ -522,6 +499,9 @@ fn accepted(iteration: usize, residual: f64, step: f64) -> Progress {
         step,
     }
 }
+
+#[path = "corrector_linear.rs"]
+mod linear;
 
 #[cfg(test)]
 #[path = "corrector_tests.rs"]
