@@ -375,10 +375,7 @@ impl TotalEnergy {
 
     /// The unit direction of twine `k` at `z` (from its first end to its second).
     pub fn twine_direction(&self, z: &[f64], k: usize) -> Vector3<f64> {
-        let d = match &self.fold {
-            Some(fold) => fold.at(z, |full| self.twine_vector(full, k)),
-            None => self.twine_vector(z, k),
-        };
+        let d = self.twine_vector_at(z, k);
         d / d.norm()
     }
 

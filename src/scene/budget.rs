@@ -269,13 +269,13 @@ impl MemoryEstimate {
         };
         // Hessian and factorised copy and the factor's pattern copy; CG's 6 vectors, flexible
         // GMRES(20)'s 21 + 20 and its 2 more, the corrector's 7, the flipped twines'
-        // correction's two per flip, the kink model's one per twine and its trial; per node
+        // correction's two per flip, the kink model's one per twine; per node
         // the residual's positions, loads, linearisation point, direction and load change,
         // and the predictor's four equilibria and extrapolation; per twine the load
         // Jacobian's 3×3 block and the correction's two axial stiffnesses and states (3
         // words); the factor's analysis. (The sensitivities' block workspace is checked when
         // it is built, `Scene::tangents_of_half`.)
-        let per_unknown = 6 + 43 + 7 + 2 * MAX_FLIPS as u64 + MAX_KINKS as u64 + 1;
+        let per_unknown = 6 + 43 + 7 + 2 * MAX_FLIPS as u64 + MAX_KINKS as u64;
         let warm_rest = bytes(&[
             (entries, 3 * WORD),
             (unknowns, per_unknown * WORD),

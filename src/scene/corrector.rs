@@ -277,13 +277,13 @@ impl FactoredSystem for Equilibrium<'_> {
 
     /// The twines the step stretches past their rest length put on their taut side
     /// (`twine_kinks.rs`), and the preconditioner's correction with them.
-    fn refine_model(&mut self, z: &[f64], step: &[f64], rhs: &mut [f64]) -> bool {
+    fn refine_model(&mut self, z: &[f64], trial: &[f64], rhs: &mut [f64]) -> bool {
         let l = &mut *self.linear;
         let refined = l
             .kinks
-            .refine(self.energy, z, step, l.flips.linearised_states(), rhs);
+            .refine(self.energy, z, trial, l.flips.linearised_states(), rhs);
         if refined {
-            l.flips.correct(self.energy, z, l.kinks.overrides());
+            l.flips.correct(self.energy, z, l.kinks.taut());
         }
         refined
     }

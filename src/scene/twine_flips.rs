@@ -34,9 +34,8 @@ pub(crate) struct TwineFlips {
     state: Vec<u8>,
     correction: LowRankCorrection,
     /// Scratch: the twines flipped at the last linearisation (at most `MAX_FLIPS`) with their
-    /// stiffness changes, and their indices.
+    /// stiffness changes.
     flipped: Vec<(usize, f64)>,
-    kept: Vec<usize>,
 }
 
 impl TwineFlips {
@@ -48,7 +47,6 @@ impl TwineFlips {
             state: Vec::new(),
             correction: LowRankCorrection::new(dim, MAX_FLIPS),
             flipped: Vec::with_capacity(MAX_FLIPS + 1),
-            kept: Vec::with_capacity(MAX_FLIPS + 1),
         }
     }
 
@@ -66,9 +64,9 @@ impl TwineFlips {
     }
 
     /// The correction of the kept factor for the twines whose state at the last
-    /// linearisation, or in `overrides` (twine, state, weighted axial stiffness; in increasing
-    /// twine order) where given, differs from the factor's.
-    pub fn correct(&mut self, energy: &TotalEnergy, z: &[f64], overrides: &[(usize, u8, f64)]) {
+    /// linearisation differs from the factor's, the twines in `taut` (twine, weighted axial
+    /// stiffness; in increasing twine order) taken as taut with that stiffness.
+    pub fn correct(&mut self, energy: &TotalEnergy, z: &[f64], taut: &[(usize, f64)]) {
         self.flipped.clear();
         if self.factor_state.len() != self.state.len() {
             self.correction.clear();
@@ -77,11 +75,11 @@ impl TwineFlips {
         let mut o = 0;
         for k in 0..self.state.len() {
             let (mut now, mut axial) = (self.state[k], self.axial[k]);
-            while o < overrides.len() && overrides[o].0 < k {
+            while o < taut.len() && taut[o].0 < k {
                 o += 1;
             }
-            if o < overrides.len() && overrides[o].0 == k {
-                (now, axial) = (overrides[o].1, overrides[o].2);
+            if o < taut.len() && taut[o].0 == k {
+                (now, axial) = (1, taut[o].1);
             }
             let then = self.factor_state[k];
             if now != 2 && then != 2 && now != then {
@@ -94,9 +92,9 @@ impl TwineFlips {
         if self.flipped.len() > MAX_FLIPS {
             self.flipped.clear();
         }
-        self.kept.clear();
-        self.kept.extend(self.flipped.iter().map(|f| f.0));
-        self.correction.retain_keys(&self.kept);
+        let flipped = &self.flipped;
+        self.correction
+            .retain_keys(|key| flipped.iter().any(|f| f.0 == key));
         for &(k, c) in &self.flipped {
             if self.correction.set_weight(k, c) {
                 continue;

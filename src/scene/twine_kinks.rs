@@ -24,76 +24,67 @@ pub(super) const MAX_KINKS: usize = 24;
 /// The twines put on their taut side, with their columns.
 pub(crate) struct TwineKinks {
     dim: usize,
-    /// Each one: (twine, its state on the taut side 1, its weighted axial stiffness there),
-    /// in increasing twine order (`TwineFlips::correct` reads them).
-    overrides: Vec<(usize, u8, f64)>,
+    /// Each one: (twine, its weighted axial stiffness on the taut side), in increasing twine
+    /// order (`TwineFlips::correct` reads them).
+    taut: Vec<(usize, f64)>,
     /// Their directions folded onto the unknowns, `dim` entries each.
     columns: Vec<f64>,
     /// Their stiffness changes `Δk` (N/m, times the fold weight).
     weights: Vec<f64>,
-    /// Scratch: `z + δ`, and the twines it lands taut with their fold weights.
-    trial: Vec<f64>,
+    /// Scratch: the twines the trial point lands taut, with their fold weights.
     landed: Vec<(usize, f64)>,
 }
 
 impl TwineKinks {
     /// The model for `dim` unknowns, with no twine on its taut side; its storage
-    /// (`MAX_KINKS + 1` vectors of `dim`) is counted in the warm steps' memory estimate
+    /// (`MAX_KINKS` vectors of `dim`) is counted in the warm steps' memory estimate
     /// (`budget.rs`).
     pub fn new(dim: usize) -> Self {
         TwineKinks {
             dim,
-            overrides: Vec::with_capacity(MAX_KINKS),
+            taut: Vec::with_capacity(MAX_KINKS),
             columns: Vec::with_capacity(MAX_KINKS * dim),
             weights: Vec::with_capacity(MAX_KINKS),
-            trial: vec![0.0; dim],
             landed: Vec::with_capacity(MAX_KINKS + 1),
         }
     }
 
     /// Forgets the model's twines (at a new linearisation).
     pub fn clear(&mut self) {
-        self.overrides.clear();
+        self.taut.clear();
         self.columns.clear();
         self.weights.clear();
     }
 
-    /// The model's twines on their taut side: (twine, 1, weighted axial stiffness), in
+    /// The model's twines on their taut side: (twine, weighted axial stiffness there), in
     /// increasing twine order.
-    pub fn overrides(&self) -> &[(usize, u8, f64)] {
-        &self.overrides
+    pub fn taut(&self) -> &[(usize, f64)] {
+        &self.taut
     }
 
     /// Puts on their taut side the twines slack at the linearisation `z` (`state` 0 there; 1
-    /// taut, 2 not evaluated; `axial` their weighted axial stiffness there) that `z + step`
-    /// stretches past their rest length, and adds their taut force terms to `rhs` (which
-    /// holds `−R(z)`). False, and nothing changed, when those are the twines it has there
+    /// taut, 2 not evaluated; `axial` their weighted axial stiffness there) that the trial
+    /// point `trial` (`z` plus the step) stretches past their rest length, and adds their taut
+    /// force terms to `rhs` (which holds `−R(z)`). False, and nothing changed, when those are the twines it has there
     /// already, when there are none, or when more than [`MAX_KINKS`] are.
     pub fn refine(
         &mut self,
         energy: &TotalEnergy,
         z: &[f64],
-        step: &[f64],
+        trial: &[f64],
         (state, axial): (&[u8], &[f64]),
         rhs: &mut [f64],
     ) -> bool {
-        for ((t, zi), s) in self.trial.iter_mut().zip(z).zip(step) {
-            *t = zi + s;
-        }
         self.landed.clear();
         let landed = &mut self.landed;
-        energy.for_each_twine_length(&self.trial, |k, weight, length| {
+        energy.for_each_twine_length(trial, |k, weight, length| {
             if state[k] == 0 && length > energy.rest_length(k) && landed.len() <= MAX_KINKS {
                 landed.push((k, weight));
             }
         });
         self.landed.sort_unstable_by_key(|l| l.0);
-        let same = self.landed.len() == self.overrides.len()
-            && self
-                .landed
-                .iter()
-                .zip(&self.overrides)
-                .all(|(l, o)| l.0 == o.0);
+        let same = self.landed.len() == self.taut.len()
+            && self.landed.iter().zip(&self.taut).all(|(l, t)| l.0 == t.0);
         if same || self.landed.is_empty() || self.landed.len() > MAX_KINKS {
             return false;
         }
@@ -118,7 +109,7 @@ impl TwineKinks {
                 *r -= force * w;
             }
             self.weights.push(taut - axial[k]);
-            self.overrides.push((k, 1, taut));
+            self.taut.push((k, taut));
         }
         true
     }
@@ -201,6 +192,7 @@ mod tests {
         let mut r = vec![0.0; 3];
         energy.value_gradient(&z, &mut r);
         // Towards the first fixed node by 2 mm: twine 0 to t ≈ 1.001, 1 mm past its rest length.
+        // (z = 0: the step is also the trial point `refine` reads.)
         let step = [-0.002, 0.0, 0.0];
         let mut after = vec![0.0; 3];
         energy.value_gradient(&step, &mut after);
@@ -211,8 +203,8 @@ mod tests {
         let mut kinks = TwineKinks::new(3);
         let mut rhs: Vec<f64> = r.iter().map(|v| -v).collect();
         assert!(kinks.refine(&energy, &z, &step, (&state, &axial), &mut rhs));
-        assert_eq!(kinks.overrides().len(), 1);
-        assert_eq!(kinks.overrides()[0].0, 0);
+        assert_eq!(kinks.taut().len(), 1);
+        assert_eq!(kinks.taut()[0].0, 0);
         let refined = model_product(&energy, &hessian, &kinks, &step);
         // The model's residual at z + δ is J'δ − rhs'.
         let model_error = largest((0..3).map(|i| refined[i] - rhs[i] - after[i]));
@@ -229,7 +221,7 @@ mod tests {
         // The same step again: the model is on those pieces already, and says so.
         let mut again = r.iter().map(|v| -v).collect::<Vec<_>>();
         assert!(!kinks.refine(&energy, &z, &step, (&state, &axial), &mut again));
-        assert_eq!(kinks.overrides().len(), 1, "kept");
+        assert_eq!(kinks.taut().len(), 1, "kept");
     }
 
     #[test]
@@ -241,7 +233,7 @@ mod tests {
         let mut rhs = vec![0.25, -0.5, 1.0];
         // Away from the first fixed node: twine 0 slacker still.
         assert!(!kinks.refine(&energy, &z, &[0.002, 0.0, 0.0], (&state, &axial), &mut rhs));
-        assert!(kinks.overrides().is_empty());
+        assert!(kinks.taut().is_empty());
         assert_eq!(rhs, vec![0.25, -0.5, 1.0], "right-hand side unchanged");
     }
 }

@@ -45,11 +45,11 @@ pub trait FactoredSystem {
     fn linearise(&mut self, x: &[f64], regularisation: f64);
     /// `out = J v` at the point of the last [`FactoredSystem::linearise`].
     fn jacobian_product(&mut self, v: &[f64], out: &mut [f64]);
-    /// After a Newton direction `step` at `x` is solved for `rhs` (= −R(x)): a system whose
-    /// residual is only piecewise smooth may put its linear model on the pieces `x + step`
-    /// lands in, adding to `rhs` and to its Jacobian products; true when it did (the corrector
-    /// then solves again), false when the model already is on them. Default: smooth, false.
-    fn refine_model(&mut self, _x: &[f64], _step: &[f64], _rhs: &mut [f64]) -> bool {
+    /// After a Newton step from `x` to `trial` is solved for `rhs` (= −R(x)): a system whose
+    /// residual is only piecewise smooth may put its linear model on the pieces `trial` lands
+    /// in, adding to `rhs` and to its Jacobian products; true when it did (the corrector then
+    /// solves again), false when the model already is on them. Default: smooth, false.
+    fn refine_model(&mut self, _x: &[f64], _trial: &[f64], _rhs: &mut [f64]) -> bool {
         false
     }
     /// Whether a factorisation is kept (from this call or an earlier one).

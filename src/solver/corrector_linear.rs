@@ -5,8 +5,9 @@ use super::{Corrector, CorrectorParams, FactoredSystem, Linearised};
 use crate::solver::norm;
 
 impl Corrector {
-    /// Puts the system's model on the pieces `x + step` lands in and solves for the step's
-    /// correction: the products, or None when the model did not change.
+    /// Puts the system's model on the pieces the full step's trial point (`self.trial`,
+    /// `x + step`) lands in and solves for the step's correction: the products, or None when
+    /// the model did not change.
     pub(super) fn refine_step<S: FactoredSystem>(
         &mut self,
         system: &mut S,
@@ -18,7 +19,7 @@ impl Corrector {
         for (b, r) in self.rhs.iter_mut().zip(&self.r) {
             *b = -r;
         }
-        if !system.refine_model(x, &self.step, &mut self.rhs) {
+        if !system.refine_model(x, &self.trial, &mut self.rhs) {
             return None;
         }
         // The step so far against the refined model: solve for its correction.

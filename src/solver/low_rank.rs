@@ -74,13 +74,13 @@ impl LowRankCorrection {
         self.formed = false;
     }
 
-    /// Drops the columns whose key is not in `keep` (the others keep their order, their `Z`
+    /// Drops the columns whose key `keep` refuses (the others keep their order, their `Z`
     /// columns and their entries of `Wᵀ Z`).
-    pub fn retain_keys(&mut self, keep: &[usize]) {
+    pub fn retain_keys(&mut self, keep: impl Fn(usize) -> bool) {
         let (dim, cap) = (self.dim, self.capacity);
         let mut kept = std::mem::take(&mut self.kept);
         kept.clear();
-        kept.extend((0..self.columns).filter(|&i| keep.contains(&self.keys[i])));
+        kept.extend((0..self.columns).filter(|&i| keep(self.keys[i])));
         if kept.len() == self.columns {
             self.kept = kept;
             return;
@@ -343,7 +343,7 @@ mod tests {
         // The first solve of the right-hand side, then the three columns.
         assert_eq!(solves.get(), 4);
         // Key 12 (k = 2) goes, key 10 gets a new weight, k = 6 comes.
-        correction.retain_keys(&[10, 15, 16]);
+        correction.retain_keys(|key| [10, 15, 16].contains(&key));
         assert!(correction.set_weight(10, 90.0));
         assert!(correction.set_weight(15, 40.0));
         assert!(!correction.set_weight(16, 1.0), "no column of key 16 yet");
